@@ -1,0 +1,34 @@
+cmake_minimum_required(VERSION 3.25)
+project(excavator-arm-controller VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Robust adaptive excavator arm controller firmware, HAL and plant simulator")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(EXC_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(EXC_BUILD_BENCHMARKS "Build the Google Benchmark programs (not run by ctest)" ON)
+option(EXC_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(ExcWarnings)
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Threads REQUIRED)
+
+# Layers: hal depends on nothing of ours; firmware and sim depend on hal.
+add_subdirectory(hal)
+add_subdirectory(firmware)
+add_subdirectory(sim)
+
+if(EXC_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  include(ExcTesting)
+  add_subdirectory(tests)
+endif()
+
+include(ExcFormat)

@@ -1,0 +1,13 @@
+# Strict warnings for project code: every warning is an error.
+add_library(exc_warnings INTERFACE)
+add_library(exc::warnings ALIAS exc_warnings)
+target_compile_options(exc_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow -Werror
+  -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wnull-dereference -Wdouble-promotion
+  -Wimplicit-fallthrough)
+
+# exc_target_defaults(TARGET): warnings plus the project's common settings for one target.
+function(exc_target_defaults target)
+  target_link_libraries(${target} PRIVATE exc::warnings)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+endfunction()

@@ -1,0 +1,7 @@
+# exc_hal: contracts (CAN port, clock, encoders, valves), CAN protocol codecs, bus bindings.
+# Depends on nothing of ours.
+add_library(exc_hal
+  src/joints.cpp)
+add_library(exc::hal ALIAS exc_hal)
+target_include_directories(exc_hal PUBLIC include)
+exc_target_defaults(exc_hal)

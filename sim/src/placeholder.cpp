@@ -1,0 +1,1 @@
+namespace exc::sim {}  // namespace exc::sim
