@@ -1,11 +1,21 @@
-# Test tiers (ctest labels): unit, lockstep, hil, uml, lint. Benchmarks live in bench/ and are
-# built but never run by ctest.
-foreach(dir unit/hal unit/firmware unit/sim lockstep hil uml)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
+# Test tiers are ctest labels: unit, lockstep, hil, uml, lint. Layout: tests/unit/<area>/,
+# tests/lockstep/, tests/hil/, tests/uml/, tests/fuzz/; benchmarks in tests/bench/<area>/ are built
+# but never run by ctest.
+file(GLOB EXC_TEST_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/unit/*
+  ${CMAKE_CURRENT_SOURCE_DIR}/lockstep
+  ${CMAKE_CURRENT_SOURCE_DIR}/hil
+  ${CMAKE_CURRENT_SOURCE_DIR}/uml
+  ${CMAKE_CURRENT_SOURCE_DIR}/fuzz)
+if(EXC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  file(GLOB EXC_BENCH_DIRS LIST_DIRECTORIES true CONFIGURE_DEPENDS
+    ${CMAKE_CURRENT_SOURCE_DIR}/bench/*)
+  list(APPEND EXC_TEST_DIRS ${EXC_BENCH_DIRS})
+endif()
+list(SORT EXC_TEST_DIRS)
+foreach(dir IN LISTS EXC_TEST_DIRS)
+  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()
 endforeach()
-if(EXC_BUILD_BENCHMARKS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
-  find_package(benchmark REQUIRED)
-  add_subdirectory(bench)
-endif()

@@ -1,1 +1,0 @@
-namespace exc::sim {}  // namespace exc::sim
