@@ -1,0 +1,758 @@
+// Unit tests of the supervisor: every transition, every fault's reaction and its bound in cycles,
+// latching and reset, the first-fault record, configuration checks, no allocation in update().
+#include "exc/fw/supervisor.hpp"
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <cstdlib>
+#include <functional>
+#include <limits>
+#include <new>
+#include <set>
+#include <string>
+
+// Minimal allocation counter for this executable: every operator new goes through here.
+namespace {
+std::atomic<std::size_t> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) {
+    return p;
+  }
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) {
+  return operator new(size);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+
+namespace exc::fw {
+namespace {
+
+using exc::hal::BusState;
+using exc::hal::kJointCount;
+
+constexpr std::int64_t kCycleNs = 1'000'000;
+constexpr double kQuietNaN = std::numeric_limits<double>::quiet_NaN();
+
+// A cycle where everything is healthy: all heartbeats fresh, every joint sampled mid-range.
+SupervisorInputs healthy(std::int64_t time_ns = 0) {
+  SupervisorInputs in{};
+  in.time_ns = time_ns;
+  for (auto& node : in.nodes) {
+    node.heartbeat_seen = true;
+    node.heartbeat_age_ns = 10'000'000;
+  }
+  const SupervisorConfig config{};
+  for (std::size_t j = 0; j < kJointCount; ++j) {
+    in.joints[j].sample_fresh = true;
+    in.joints[j].position_rad = 0.5 * (config.joint_min_rad[j] + config.joint_max_rad[j]);
+  }
+  return in;
+}
+
+// Drives a supervisor on simulated 1 ms cycles.
+class Harness {
+ public:
+  SupervisorOutput step(SupervisorInputs in) {
+    in.time_ns = now_ns;
+    now_ns += kCycleNs;
+    last = supervisor.update(in);
+    return last;
+  }
+  SupervisorOutput step() { return step(healthy()); }
+
+  void to_pre_operational() { ASSERT_EQ(step().state, SupervisorState::PreOperational); }
+  void to_ready() {
+    to_pre_operational();
+    for (std::uint32_t i = 0; i < supervisor.config().data_valid_cycles; ++i) {
+      step();
+    }
+    ASSERT_EQ(last.state, SupervisorState::Ready);
+  }
+  void to_run() {
+    to_ready();
+    SupervisorInputs in = healthy();
+    in.run_request = true;
+    ASSERT_EQ(step(in).state, SupervisorState::Run);
+  }
+
+  // Applies `mutate(inputs, cycle)` for cycle = 1, 2, ... on top of healthy inputs until the
+  // supervisor faults; returns that cycle (0 if it never faulted within max_cycles). Checks that
+  // every cycle before it still tracks (Run) and the faulting one commands Hold.
+  std::uint32_t cycles_to_fault(const std::function<void(SupervisorInputs&, std::uint32_t)>& mutate,
+                                std::uint32_t max_cycles = 2000) {
+    const SupervisorState before = supervisor.state();
+    for (std::uint32_t cycle = 1; cycle <= max_cycles; ++cycle) {
+      SupervisorInputs in = healthy();
+      mutate(in, cycle);
+      const SupervisorOutput out = step(in);
+      if (out.state == SupervisorState::Fault) {
+        EXPECT_EQ(out.command_mode, CommandMode::Hold);
+        EXPECT_TRUE(out.fault_raised);
+        return cycle;
+      }
+      EXPECT_EQ(out.state, before) << "cycle " << cycle;
+    }
+    return 0;
+  }
+
+  Supervisor supervisor{};
+  SupervisorOutput last{};
+  std::int64_t now_ns = 0;
+};
+
+class SupervisorTest : public ::testing::Test, public Harness {};
+
+// ---------------------------------------------------------------------------------------------
+// Transitions
+
+TEST_F(SupervisorTest, StartsInBootAndHolds) {
+  EXPECT_EQ(supervisor.state(), SupervisorState::Boot);
+  SupervisorInputs in{};  // no heartbeat seen
+  const SupervisorOutput out = step(in);
+  EXPECT_EQ(out.state, SupervisorState::Boot);
+  EXPECT_EQ(out.command_mode, CommandMode::Hold);
+  EXPECT_EQ(out.active_faults, 0u);
+  EXPECT_FALSE(out.reason.empty());
+}
+
+TEST_F(SupervisorTest, BootWaitsForEveryNodeHeartbeat) {
+  for (std::size_t missing = 0; missing < kSupervisedNodeCount; ++missing) {
+    Supervisor fresh{};
+    SupervisorInputs in = healthy();
+    in.nodes[missing].heartbeat_seen = false;
+    for (int i = 0; i < 100; ++i) {
+      EXPECT_EQ(fresh.update(in).state, SupervisorState::Boot) << "node " << missing;
+    }
+    // A node seen but with an expired heartbeat does not count either.
+    in.nodes[missing].heartbeat_seen = true;
+    in.nodes[missing].heartbeat_age_ns = 300'000'001;
+    EXPECT_EQ(fresh.update(in).state, SupervisorState::Boot);
+    in.nodes[missing].heartbeat_age_ns = 0;
+    const SupervisorOutput out = fresh.update(in);
+    EXPECT_EQ(out.state, SupervisorState::PreOperational);
+    EXPECT_TRUE(out.nmt_start_request);
+  }
+}
+
+TEST_F(SupervisorTest, NmtStartRequestedOnlyOnEntryToPreOperational) {
+  EXPECT_TRUE(step().nmt_start_request);
+  for (int i = 0; i < 20; ++i) {
+    EXPECT_FALSE(step().nmt_start_request);
+  }
+}
+
+TEST_F(SupervisorTest, PreOperationalToReadyAfterExactlyDataValidCycles) {
+  to_pre_operational();
+  const std::uint32_t n = supervisor.config().data_valid_cycles;
+  for (std::uint32_t i = 1; i < n; ++i) {
+    EXPECT_EQ(step().state, SupervisorState::PreOperational) << i;
+  }
+  const SupervisorOutput out = step();
+  EXPECT_EQ(out.state, SupervisorState::Ready);
+  EXPECT_EQ(out.command_mode, CommandMode::Hold);
+}
+
+TEST_F(SupervisorTest, PreOperationalRestartsCountOnMissedSample) {
+  to_pre_operational();
+  const std::uint32_t n = supervisor.config().data_valid_cycles;
+  for (std::uint32_t i = 1; i < n; ++i) {
+    step();
+  }
+  SupervisorInputs missed = healthy();
+  missed.joints[2].sample_fresh = false;
+  missed.joints[2].missed_cycles = 1;
+  EXPECT_EQ(step(missed).state, SupervisorState::PreOperational);
+  for (std::uint32_t i = 1; i < n; ++i) {
+    EXPECT_EQ(step().state, SupervisorState::PreOperational) << i;
+  }
+  EXPECT_EQ(step().state, SupervisorState::Ready);
+}
+
+TEST_F(SupervisorTest, PreOperationalDoesNotAcceptInvalidData) {
+  to_pre_operational();
+  // Missing data in PreOperational is waited for, not a fault (encoders start after NMT start).
+  SupervisorInputs no_data = healthy();
+  for (auto& joint : no_data.joints) {
+    joint.sample_fresh = false;
+    joint.missed_cycles = 100;
+  }
+  for (int i = 0; i < 50; ++i) {
+    EXPECT_EQ(step(no_data).state, SupervisorState::PreOperational);
+  }
+  // Out-of-range, non-finite or stale data never makes the data valid.
+  SupervisorInputs out_of_range = healthy();
+  out_of_range.joints[0].position_rad = 1.5;
+  SupervisorInputs nan_velocity = healthy();
+  nan_velocity.joints[1].velocity_rad_s = kQuietNaN;
+  SupervisorInputs stale = healthy();
+  stale.joints[2].stale_counter_count = 1;
+  for (const SupervisorInputs& bad : {out_of_range, nan_velocity, stale}) {
+    for (int i = 0; i < 50; ++i) {
+      EXPECT_EQ(step(bad).state, SupervisorState::PreOperational);
+    }
+  }
+}
+
+TEST_F(SupervisorTest, ReadyToRunOnRunRequestEdgeOnly) {
+  to_ready();
+  for (int i = 0; i < 10; ++i) {
+    const SupervisorOutput out = step();
+    EXPECT_EQ(out.state, SupervisorState::Ready);
+    EXPECT_EQ(out.command_mode, CommandMode::Hold);
+  }
+  SupervisorInputs run = healthy();
+  run.run_request = true;
+  SupervisorOutput out = step(run);
+  EXPECT_EQ(out.state, SupervisorState::Run);
+  EXPECT_EQ(out.command_mode, CommandMode::Track);
+  out = step(run);  // held: stays in Run
+  EXPECT_EQ(out.state, SupervisorState::Run);
+  EXPECT_EQ(out.command_mode, CommandMode::Track);
+}
+
+TEST_F(SupervisorTest, RunRequestBeforeReadyIsIgnored) {
+  SupervisorInputs run = healthy();
+  run.run_request = true;
+  EXPECT_EQ(step(run).state, SupervisorState::PreOperational);
+  for (std::uint32_t i = 0; i < supervisor.config().data_valid_cycles + 5; ++i) {
+    step(run);  // held level: no new edge
+  }
+  EXPECT_EQ(last.state, SupervisorState::Ready);
+  step();  // released
+  EXPECT_EQ(step(run).state, SupervisorState::Run);
+}
+
+TEST_F(SupervisorTest, StopFromEveryStateIsTerminalHold) {
+  const std::function<void(Harness&)> drivers[] = {
+      [](Harness&) {},
+      [](Harness& t) { t.to_pre_operational(); },
+      [](Harness& t) { t.to_ready(); },
+      [](Harness& t) { t.to_run(); },
+      [](Harness& t) {
+        t.to_run();
+        SupervisorInputs in = healthy();
+        in.bus_state = BusState::BusOff;
+        t.step(in);
+      },
+  };
+  for (const auto& drive : drivers) {
+    Harness t;
+    drive(t);
+    SupervisorInputs stop = healthy();
+    stop.stop_request = true;
+    SupervisorOutput out = t.step(stop);
+    EXPECT_EQ(out.state, SupervisorState::Stopped);
+    EXPECT_EQ(out.command_mode, CommandMode::Hold);
+    // Terminal: run, reset and faults change nothing.
+    SupervisorInputs later = healthy();
+    later.run_request = true;
+    later.reset_request = true;
+    later.bus_state = BusState::Down;
+    out = t.step(later);
+    EXPECT_EQ(out.state, SupervisorState::Stopped);
+    EXPECT_EQ(out.command_mode, CommandMode::Hold);
+    EXPECT_FALSE(out.fault_raised);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Faults: reaction (FAULT + Hold) and the bound in cycles, from RUN.
+
+TEST_F(SupervisorTest, EncoderMissingFaultsOnExactlyCycleBoundPlusOne) {
+  to_run();
+  ASSERT_EQ(supervisor.config().encoder_missing_cycles_max, 5u);
+  const std::uint32_t cycle = cycles_to_fault([](SupervisorInputs& in, std::uint32_t c) {
+    in.joints[1].sample_fresh = false;
+    in.joints[1].missed_cycles = c;
+  });
+  EXPECT_EQ(cycle, 6u);
+  EXPECT_TRUE(has_fault(last.active_faults, Fault::EncoderMissing));
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::EncoderMissing);
+  EXPECT_EQ(supervisor.first_fault().subject, FaultRecord::Subject::Joint);
+  EXPECT_EQ(supervisor.first_fault().index, 1u);
+  EXPECT_EQ(supervisor.first_fault().detail, 6u);
+}
+
+TEST_F(SupervisorTest, SingleMissedSamplesAreTolerated) {
+  to_run();
+  for (int i = 0; i < 200; ++i) {
+    SupervisorInputs in = healthy();
+    if (i % 2 == 0) {
+      in.joints[0].sample_fresh = false;
+      in.joints[0].missed_cycles = 1;
+    }
+    EXPECT_EQ(step(in).state, SupervisorState::Run);
+  }
+}
+
+TEST_F(SupervisorTest, EncoderMissingAlsoFaultsInReady) {
+  to_ready();
+  const std::uint32_t cycle = cycles_to_fault([](SupervisorInputs& in, std::uint32_t c) {
+    in.joints[2].sample_fresh = false;
+    in.joints[2].missed_cycles = c;
+  });
+  EXPECT_EQ(cycle, 6u);
+}
+
+TEST_F(SupervisorTest, EncoderStaleFaultsBeyondBound) {
+  to_run();
+  ASSERT_EQ(supervisor.config().encoder_stale_count_max, 3u);
+  const std::uint32_t cycle = cycles_to_fault(
+      [](SupervisorInputs& in, std::uint32_t c) { in.joints[0].stale_counter_count = c; });
+  EXPECT_EQ(cycle, 4u);
+  EXPECT_TRUE(has_fault(last.active_faults, Fault::EncoderStale));
+}
+
+TEST_F(SupervisorTest, HeartbeatLostFaultsWhenAgeExceedsThreePeriods) {
+  to_run();
+  // Heartbeat period 100 ms, lost after 3 periods = 300 ms: with the age growing 1 ms per cycle
+  // from 0, the fault comes on the cycle where the age first exceeds 300 ms.
+  const std::uint32_t cycle = cycles_to_fault(
+      [](SupervisorInputs& in, std::uint32_t c) {
+        in.nodes[4].heartbeat_age_ns = static_cast<std::int64_t>(c) * kCycleNs;
+      },
+      400);
+  EXPECT_EQ(cycle, 301u);
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::HeartbeatLost);
+  EXPECT_EQ(supervisor.first_fault().subject, FaultRecord::Subject::Node);
+  EXPECT_EQ(supervisor.first_fault().index, 4u);
+}
+
+TEST_F(SupervisorTest, HeartbeatLostAlsoFaultsInPreOperational) {
+  to_pre_operational();
+  SupervisorInputs in = healthy();
+  in.nodes[0].heartbeat_age_ns = 300'000'001;
+  const SupervisorOutput out = step(in);
+  EXPECT_EQ(out.state, SupervisorState::Fault);
+  EXPECT_TRUE(has_fault(out.active_faults, Fault::HeartbeatLost));
+}
+
+TEST_F(SupervisorTest, EmergencyFaultsInTheSameCycle) {
+  to_run();
+  const std::uint32_t cycle = cycles_to_fault([](SupervisorInputs& in, std::uint32_t c) {
+    if (c == 3) {
+      in.nodes[3].emergency_received = true;
+      in.nodes[3].emergency_code = 0x2310;  // CiA 301: current, device output side
+    }
+  });
+  EXPECT_EQ(cycle, 3u);
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::Emergency);
+  EXPECT_EQ(supervisor.first_fault().index, 3u);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x2310u);
+}
+
+TEST_F(SupervisorTest, EmergencyErrorResetIsNotAFault) {
+  to_run();
+  SupervisorInputs in = healthy();
+  in.nodes[0].emergency_received = true;
+  in.nodes[0].emergency_code = 0x0000;
+  EXPECT_EQ(step(in).state, SupervisorState::Run);
+}
+
+TEST_F(SupervisorTest, EmergencyStaysPresentUntilTheNodeSendsErrorReset) {
+  to_run();
+  SupervisorInputs emcy = healthy();
+  emcy.nodes[5].emergency_received = true;
+  emcy.nodes[5].emergency_code = 0x8110;
+  ASSERT_EQ(step(emcy).state, SupervisorState::Fault);
+  SupervisorInputs reset = healthy();
+  reset.reset_request = true;
+  SupervisorOutput out = step(reset);
+  EXPECT_EQ(out.state, SupervisorState::Fault);
+  EXPECT_TRUE(has_fault(out.active_faults, Fault::Emergency));
+  SupervisorInputs cleared = healthy();
+  cleared.nodes[5].emergency_received = true;
+  cleared.nodes[5].emergency_code = 0x0000;
+  out = step(cleared);
+  EXPECT_EQ(out.state, SupervisorState::Fault);
+  EXPECT_EQ(out.active_faults, 0u);
+  out = step(reset);
+  EXPECT_EQ(out.state, SupervisorState::PreOperational);
+}
+
+TEST_F(SupervisorTest, NonFiniteStateFaultsInTheSameCycle) {
+  for (int which = 0; which < 4; ++which) {
+    Harness t;
+    t.to_run();
+    const std::uint32_t cycle = t.cycles_to_fault([which](SupervisorInputs& in, std::uint32_t c) {
+      if (c < 2) {
+        return;
+      }
+      switch (which) {
+        case 0:
+          in.joints[0].position_rad = kQuietNaN;
+          break;
+        case 1:
+          in.joints[1].velocity_rad_s = kQuietNaN;
+          break;
+        case 2:
+          in.joints[2].velocity_rad_s = std::numeric_limits<double>::infinity();
+          break;
+        default:
+          in.joints[2].position_rad = -std::numeric_limits<double>::infinity();
+          break;
+      }
+    });
+    EXPECT_EQ(cycle, 2u) << which;
+    EXPECT_EQ(t.supervisor.first_fault().fault, Fault::NonFiniteState) << which;
+    EXPECT_FALSE(has_fault(t.last.active_faults, Fault::JointLimit)) << which;
+  }
+}
+
+TEST_F(SupervisorTest, JointLimitFaultsJustBeyondRangePlusMargin) {
+  const SupervisorConfig config{};
+  for (std::size_t j = 0; j < kJointCount; ++j) {
+    for (const bool upper : {false, true}) {
+      Harness t;
+      t.to_run();
+      const double edge = upper ? config.joint_max_rad[j] + config.joint_limit_margin_rad
+                                : config.joint_min_rad[j] - config.joint_limit_margin_rad;
+      const double step_rad = upper ? 1e-6 : -1e-6;
+      // At the edge itself: no fault.
+      SupervisorInputs at_edge = healthy();
+      at_edge.joints[j].position_rad = edge;
+      EXPECT_EQ(t.step(at_edge).state, SupervisorState::Run) << j << upper;
+      SupervisorInputs beyond = healthy();
+      beyond.joints[j].position_rad = edge + step_rad;
+      const SupervisorOutput out = t.step(beyond);
+      EXPECT_EQ(out.state, SupervisorState::Fault) << j << upper;
+      EXPECT_EQ(out.command_mode, CommandMode::Hold);
+      EXPECT_EQ(t.supervisor.first_fault().fault, Fault::JointLimit);
+      EXPECT_EQ(t.supervisor.first_fault().index, j);
+    }
+  }
+}
+
+TEST_F(SupervisorTest, TrackingErrorFaultsBeyondBoundInRunOnly) {
+  to_ready();
+  SupervisorInputs large = healthy();
+  large.joints[0].tracking_error_rad = 1.0;
+  for (int i = 0; i < 20; ++i) {
+    EXPECT_EQ(step(large).state, SupervisorState::Ready);  // valves hold: no tracking to judge
+  }
+  SupervisorInputs run = healthy();
+  run.run_request = true;
+  ASSERT_EQ(step(run).state, SupervisorState::Run);
+  const double bound = supervisor.config().tracking_error_max_rad[2];
+  SupervisorInputs at_bound = healthy();
+  at_bound.joints[2].tracking_error_rad = -bound;
+  EXPECT_EQ(step(at_bound).state, SupervisorState::Run);
+  const std::uint32_t cycle = cycles_to_fault([bound](SupervisorInputs& in, std::uint32_t) {
+    in.joints[2].tracking_error_rad = -(bound + 1e-6);
+  });
+  EXPECT_EQ(cycle, 1u);
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::TrackingError);
+  EXPECT_EQ(supervisor.first_fault().index, 2u);
+}
+
+TEST_F(SupervisorTest, NaNTrackingErrorFaults) {
+  to_run();
+  SupervisorInputs in = healthy();
+  in.joints[1].tracking_error_rad = kQuietNaN;
+  EXPECT_EQ(step(in).state, SupervisorState::Fault);
+}
+
+TEST_F(SupervisorTest, PersistentSaturationFaultsAfterBoundPlusOneCycles) {
+  to_run();
+  ASSERT_EQ(supervisor.config().saturation_cycles_max, 500u);
+  const std::uint32_t cycle = cycles_to_fault(
+      [](SupervisorInputs& in, std::uint32_t) { in.joints[0].torque_saturated = true; });
+  EXPECT_EQ(cycle, 501u);
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::Saturation);
+  EXPECT_EQ(supervisor.first_fault().detail, 501u);
+}
+
+TEST_F(SupervisorTest, InterruptedSaturationRestartsTheCount) {
+  to_run();
+  for (int round = 0; round < 5; ++round) {
+    SupervisorInputs saturated = healthy();
+    saturated.joints[1].torque_saturated = true;
+    for (int i = 0; i < 500; ++i) {
+      ASSERT_EQ(step(saturated).state, SupervisorState::Run);
+    }
+    ASSERT_EQ(step().state, SupervisorState::Run);
+  }
+}
+
+TEST_F(SupervisorTest, OverrunStormFaultsBeyondBound) {
+  to_run();
+  ASSERT_EQ(supervisor.config().overruns_in_window_max, 10u);
+  const std::uint32_t cycle =
+      cycles_to_fault([](SupervisorInputs& in, std::uint32_t c) { in.overruns_in_window = c; });
+  EXPECT_EQ(cycle, 11u);
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::OverrunStorm);
+  EXPECT_EQ(supervisor.first_fault().detail, 11u);
+}
+
+TEST_F(SupervisorTest, BusOffAndDownFaultInTheSameCycleFromEveryActiveState) {
+  for (const BusState bus : {BusState::BusOff, BusState::Down}) {
+    for (int start = 0; start < 4; ++start) {
+      Harness t;
+      if (start == 1) {
+        t.to_pre_operational();
+      } else if (start == 2) {
+        t.to_ready();
+      } else if (start == 3) {
+        t.to_run();
+      }
+      SupervisorInputs in = start == 0 ? SupervisorInputs{} : healthy();
+      in.bus_state = bus;
+      const SupervisorOutput out = t.step(in);
+      EXPECT_EQ(out.state, SupervisorState::Fault) << start;
+      EXPECT_EQ(out.command_mode, CommandMode::Hold);
+      EXPECT_TRUE(out.fault_raised);
+      EXPECT_EQ(t.supervisor.first_fault().fault,
+                bus == BusState::BusOff ? Fault::BusOff : Fault::BusDown);
+    }
+  }
+}
+
+TEST_F(SupervisorTest, ErrorWarningAndErrorPassiveAreNotFaults) {
+  to_run();
+  for (const BusState bus : {BusState::ErrorWarning, BusState::ErrorPassive}) {
+    SupervisorInputs in = healthy();
+    in.bus_state = bus;
+    EXPECT_EQ(step(in).state, SupervisorState::Run);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Latching, reset, reporting
+
+TEST_F(SupervisorTest, FaultIsLatchedUntilResetAndCauseGone) {
+  to_run();
+  SupervisorInputs down = healthy();
+  down.bus_state = BusState::Down;
+  ASSERT_EQ(step(down).state, SupervisorState::Fault);
+  // Cause gone, no reset: stays latched and holding.
+  for (int i = 0; i < 100; ++i) {
+    const SupervisorOutput out = step();
+    EXPECT_EQ(out.state, SupervisorState::Fault);
+    EXPECT_EQ(out.command_mode, CommandMode::Hold);
+    EXPECT_EQ(out.active_faults, 0u);
+    EXPECT_TRUE(has_fault(out.latched_faults, Fault::BusDown));
+    EXPECT_FALSE(out.fault_raised);
+  }
+  // Reset while the cause is present: refused.
+  down.reset_request = true;
+  SupervisorOutput out = step(down);
+  EXPECT_EQ(out.state, SupervisorState::Fault);
+  EXPECT_NE(out.reason.find("refused"), std::string_view::npos);
+  // Reset held while the cause goes away: needs a new edge.
+  SupervisorInputs held = healthy();
+  held.reset_request = true;
+  EXPECT_EQ(step(held).state, SupervisorState::Fault);
+  step();
+  out = step(held);
+  EXPECT_EQ(out.state, SupervisorState::PreOperational);
+  EXPECT_EQ(out.command_mode, CommandMode::Hold);
+  EXPECT_TRUE(out.nmt_start_request);
+  EXPECT_EQ(out.latched_faults, 0u);
+  EXPECT_FALSE(supervisor.first_fault().valid);
+  // After reset the data is validated again and a fresh run request is needed.
+  SupervisorInputs run_held = healthy();
+  run_held.run_request = true;
+  for (std::uint32_t i = 0; i < supervisor.config().data_valid_cycles + 5; ++i) {
+    step(run_held);
+  }
+  EXPECT_EQ(last.state, SupervisorState::Ready);
+}
+
+TEST_F(SupervisorTest, DataFaultsClearOnResetAndAreRevalidatedInPreOperational) {
+  to_run();
+  ASSERT_EQ(cycles_to_fault([](SupervisorInputs& in, std::uint32_t c) {
+              in.joints[0].sample_fresh = false;
+              in.joints[0].missed_cycles = c;
+            }),
+            6u);
+  // Encoders silent (nodes left operational): reset is accepted, PreOperational waits for data.
+  SupervisorInputs silent = healthy();
+  for (auto& joint : silent.joints) {
+    joint.sample_fresh = false;
+    joint.missed_cycles = 50;
+  }
+  silent.reset_request = true;
+  EXPECT_EQ(step(silent).state, SupervisorState::PreOperational);
+  silent.reset_request = false;
+  for (int i = 0; i < 100; ++i) {
+    EXPECT_EQ(step(silent).state, SupervisorState::PreOperational);
+  }
+}
+
+TEST_F(SupervisorTest, JointLimitInFaultBlocksResetWhileFreshSamplesShowIt) {
+  to_run();
+  SupervisorInputs beyond = healthy();
+  beyond.joints[0].position_rad = 1.0;
+  ASSERT_EQ(step(beyond).state, SupervisorState::Fault);
+  beyond.reset_request = true;
+  EXPECT_EQ(step(beyond).state, SupervisorState::Fault);
+  SupervisorInputs back = healthy();
+  back.reset_request = true;
+  step();
+  EXPECT_EQ(step(back).state, SupervisorState::PreOperational);
+}
+
+TEST_F(SupervisorTest, HeartbeatFaultFromBootBlocksResetUntilAllNodesSeen) {
+  SupervisorInputs in{};
+  in.bus_state = BusState::BusOff;
+  ASSERT_EQ(step(in).state, SupervisorState::Fault);
+  in.bus_state = BusState::Active;
+  in.reset_request = true;
+  const SupervisorOutput out = step(in);
+  EXPECT_EQ(out.state, SupervisorState::Fault);
+  EXPECT_TRUE(has_fault(out.active_faults, Fault::HeartbeatLost));
+  step();
+  SupervisorInputs all_seen = healthy();
+  all_seen.reset_request = true;
+  EXPECT_EQ(step(all_seen).state, SupervisorState::PreOperational);
+}
+
+TEST_F(SupervisorTest, FirstFaultRecordKeepsTheFirstAndReportsLaterFaults) {
+  to_run();
+  const std::int64_t fault_time = now_ns;
+  SupervisorInputs first = healthy();
+  first.joints[2].stale_counter_count = 10;
+  first.overruns_in_window = 100;  // same cycle: OverrunStorm has the lower number
+  SupervisorOutput out = step(first);
+  ASSERT_EQ(out.state, SupervisorState::Fault);
+  EXPECT_EQ(out.raised_faults, fault_bit(Fault::OverrunStorm) | fault_bit(Fault::EncoderStale));
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::OverrunStorm);
+  EXPECT_EQ(supervisor.first_fault().time_ns, fault_time);
+  EXPECT_TRUE(supervisor.first_fault().valid);
+  EXPECT_EQ(out.reason, "fault: control-cycle overrun storm");
+  // A later, different fault is reported as raised but does not replace the record.
+  SupervisorInputs later = healthy();
+  later.bus_state = BusState::BusOff;
+  out = step(later);
+  EXPECT_TRUE(out.fault_raised);
+  EXPECT_EQ(out.raised_faults, fault_bit(Fault::BusOff));
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::OverrunStorm);
+  EXPECT_TRUE(has_fault(out.latched_faults, Fault::EncoderStale));
+  // The same fault again is not raised again.
+  out = step(later);
+  EXPECT_FALSE(out.fault_raised);
+  EXPECT_EQ(out.raised_faults, 0u);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Strings, configuration, allocation
+
+TEST(SupervisorStrings, EveryEnumeratorHasADistinctName) {
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < kFaultCount; ++i) {
+    const std::string_view name = to_string(static_cast<Fault>(i));
+    EXPECT_NE(name, "unknown");
+    names.emplace(name);
+  }
+  EXPECT_EQ(names.size(), kFaultCount);
+  names.clear();
+  for (std::uint8_t i = 0; i <= static_cast<std::uint8_t>(SupervisorState::Stopped); ++i) {
+    const std::string_view name = to_string(static_cast<SupervisorState>(i));
+    EXPECT_NE(name, "UNKNOWN");
+    names.emplace(name);
+  }
+  EXPECT_EQ(names.size(), 6u);
+  EXPECT_EQ(to_string(SupervisorState::PreOperational), "PRE_OPERATIONAL");
+  EXPECT_EQ(to_string(CommandMode::Hold), "hold");
+  EXPECT_EQ(to_string(CommandMode::Track), "track");
+  EXPECT_EQ(to_string(SupervisedNode::ValveBucket), "valve_bucket");
+}
+
+TEST(SupervisorConfigCheck, DefaultsAreValidAndEveryBadFieldIsNamed) {
+  EXPECT_TRUE(validate(SupervisorConfig{}).empty());
+  struct Case {
+    const char* field;
+    std::function<void(SupervisorConfig&)> break_it;
+  };
+  const Case cases[] = {
+      {"encoder_missing_cycles_max", [](SupervisorConfig& c) { c.encoder_missing_cycles_max = 0; }},
+      {"encoder_stale_count_max", [](SupervisorConfig& c) { c.encoder_stale_count_max = 5000; }},
+      {"heartbeat_period_ns", [](SupervisorConfig& c) { c.heartbeat_period_ns = 0; }},
+      {"heartbeat_lost_periods", [](SupervisorConfig& c) { c.heartbeat_lost_periods = 0; }},
+      {"joint_min_rad", [](SupervisorConfig& c) { c.joint_min_rad[1] = c.joint_max_rad[1]; }},
+      {"joint_min_rad", [](SupervisorConfig& c) { c.joint_max_rad[0] = kQuietNaN; }},
+      {"tracking_error_max_rad", [](SupervisorConfig& c) { c.tracking_error_max_rad[2] = 0.0; }},
+      {"joint_limit_margin_rad", [](SupervisorConfig& c) { c.joint_limit_margin_rad = -0.1; }},
+      {"saturation_cycles_max", [](SupervisorConfig& c) { c.saturation_cycles_max = 0; }},
+      {"overruns_in_window_max", [](SupervisorConfig& c) { c.overruns_in_window_max = 200000; }},
+      {"overrun_window_cycles", [](SupervisorConfig& c) { c.overrun_window_cycles = 0; }},
+      {"data_valid_cycles", [](SupervisorConfig& c) { c.data_valid_cycles = 0; }},
+  };
+  for (const Case& c : cases) {
+    SupervisorConfig config{};
+    c.break_it(config);
+    const std::string_view message = validate(config);
+    EXPECT_NE(message.find(c.field), std::string_view::npos) << c.field << ": " << message;
+  }
+}
+
+TEST(SupervisorAllocation, UpdateNeverAllocates) {
+  // Inputs prepared up front; then a run through every state and fault path.
+  SupervisorInputs good = healthy();
+  SupervisorInputs run = healthy();
+  run.run_request = true;
+  SupervisorInputs reset = healthy();
+  reset.reset_request = true;
+  SupervisorInputs missing = healthy();
+  missing.joints[0].sample_fresh = false;
+  missing.joints[0].missed_cycles = 50;
+  SupervisorInputs emcy = healthy();
+  emcy.nodes[2].emergency_received = true;
+  emcy.nodes[2].emergency_code = 0x1000;
+  SupervisorInputs emcy_reset = emcy;
+  emcy_reset.nodes[2].emergency_code = 0;
+  SupervisorInputs saturated = healthy();
+  saturated.joints[1].torque_saturated = true;
+  SupervisorInputs stop = healthy();
+  stop.stop_request = true;
+  Supervisor supervisor{};
+
+  const std::size_t before = g_allocations.load();
+  std::size_t faults = 0;
+  std::size_t runs = 0;
+  for (int round = 0; round < 3; ++round) {
+    for (int i = 0; i < 20; ++i) {
+      supervisor.update(good);
+    }
+    runs += supervisor.update(run).state == SupervisorState::Run ? 1u : 0u;
+    supervisor.update(good);
+    const SupervisorInputs& bad = round == 0 ? missing : round == 1 ? emcy : saturated;
+    for (int i = 0; i < 600; ++i) {
+      faults += supervisor.update(bad).fault_raised ? 1u : 0u;
+    }
+    supervisor.update(emcy_reset);
+    supervisor.update(good);
+    supervisor.update(reset);
+  }
+  supervisor.update(stop);
+  const std::size_t after = g_allocations.load();
+  EXPECT_EQ(after - before, 0u);
+  EXPECT_EQ(runs, 3u);
+  EXPECT_EQ(faults, 3u);
+  EXPECT_EQ(supervisor.state(), SupervisorState::Stopped);
+  // The counter itself works.
+  auto* probe = new int(1);
+  EXPECT_GT(g_allocations.load(), after);
+  delete probe;
+}
+
+}  // namespace
+}  // namespace exc::fw
