@@ -15,6 +15,12 @@
 #include <string>
 
 // Minimal allocation counter for this executable: every operator new goes through here.
+// GCC 12 at -O2 inlines these and then flags malloc/free against new/delete
+// (-Wmismatched-new-delete), a false positive for replacement operators built on malloc/free.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 namespace {
 std::atomic<std::size_t> g_allocations{0};
 }  // namespace
@@ -41,6 +47,9 @@ void operator delete(void* p, std::size_t) noexcept {
 void operator delete[](void* p, std::size_t) noexcept {
   std::free(p);
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 namespace exc::fw {
 namespace {
