@@ -1,0 +1,81 @@
+#pragma once
+// SocketCAN raw binding of the CAN port contract (Linux PF_CAN / SOCK_RAW / CAN_RAW).
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "exc/hal/can_frame.hpp"
+#include "exc/hal/can_port.hpp"
+#include "exc/hal/clock.hpp"
+
+namespace exc::hal {
+
+/// A CAN_RAW socket bound to one interface (can0, vcan0, ...).
+///
+/// - Non-blocking socket; receive() waits with ppoll() up to the absolute deadline of the clock
+///   it was opened with (wall time passes while it waits, so give it a real clock).
+/// - Every received frame carries the kernel receive timestamp (SO_TIMESTAMPNS), converted from
+///   CLOCK_REALTIME to the binding's clock: timestamp = clock.now_ns() - (realtime_now - kernel).
+/// - Error frames are enabled (CAN_RAW_ERR_FILTER = CAN_ERR_MASK), decoded into bus_state() and
+///   the counters, and delivered by receive() with CanFrame::kFlagError set (id = error class
+///   bits of can_id, data = the kernel's error data, see <linux/can/error.h>).
+/// - send() to a full queue (ENOBUFS / EAGAIN) drops the frame, counts it and returns WouldBlock;
+///   ENETDOWN returns Down; while the controller reports bus-off send() returns BusOff and sends
+///   nothing until an error frame reports "restarted" or "back to error active".
+/// - Frames lost in the socket receive queue are counted from SO_RXQ_OVFL, frames lost in the
+///   controller from CAN_ERR_CRTL_RX_OVERFLOW error frames, both in receive_overruns.
+///
+/// Real-time: send(), receive(), bus_state(), counters(), native_handle() (noexcept, no heap).
+/// Configuration: open(), set_filters() (may allocate).
+class SocketCanPort final : public CanPort {
+ public:
+  struct OpenResult {
+    std::unique_ptr<SocketCanPort> port;  ///< null on failure
+    std::string error;                    ///< why it failed; empty on success
+  };
+
+  /// Most filters set_filters() accepts.
+  static constexpr std::size_t kMaxFilters = 64;
+
+  /// Open a raw socket on `interface_name` (1..15 characters). `clock` must outlive the port.
+  /// Fails with a message (no exception) when the kernel has no AF_CAN (EAFNOSUPPORT), the
+  /// interface does not exist, or a socket option is refused.
+  [[nodiscard]] static OpenResult open(std::string_view interface_name, const Clock& clock);
+
+  ~SocketCanPort() override;
+
+  SendStatus send(const CanFrame& frame) noexcept override;
+  ReceiveStatus receive(CanFrame& out, std::int64_t deadline_ns) noexcept override;
+  [[nodiscard]] int native_handle() const noexcept override { return fd_; }
+  [[nodiscard]] BusState bus_state() const noexcept override;
+  [[nodiscard]] CanPortCounters counters() const noexcept override;
+  /// Installs CAN_RAW_FILTER. Refuses (false) more than kMaxFilters filters or an id/mask with
+  /// bits outside the 11-bit (standard) or 29-bit (extended) range.
+  bool set_filters(std::span<const CanFilter> filters) override;
+
+  [[nodiscard]] const std::string& interface_name() const noexcept { return interface_name_; }
+  [[nodiscard]] int interface_index() const noexcept { return interface_index_; }
+
+ private:
+  SocketCanPort(int fd, std::string interface_name, int interface_index,
+                const Clock& clock) noexcept;
+  void apply_error_frame(const CanFrame& frame) noexcept;
+  void mark_down() noexcept;
+  [[nodiscard]] bool interface_up() const noexcept;
+  enum class ReadResult : std::uint8_t { Frame, Empty, Down, Skipped };
+  ReadResult read_one(CanFrame& out) noexcept;
+
+  int fd_ = -1;
+  std::string interface_name_;
+  int interface_index_ = 0;
+  const Clock* clock_;
+  BusState controller_state_ = BusState::Active;  ///< from error frames
+  bool down_ = false;                             ///< from ENETDOWN / link flags
+  CanPortCounters counters_{};
+  std::uint64_t controller_overruns_ = 0;
+  std::uint32_t socket_drops_ = 0;  ///< last SO_RXQ_OVFL value (cumulative in the kernel)
+};
+
+}  // namespace exc::hal

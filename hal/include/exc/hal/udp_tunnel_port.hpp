@@ -1,0 +1,121 @@
+#pragma once
+// UDP tunnel binding of the CAN port contract, in cannelloni's UDP format (version 2), on the
+// loopback interface only. See docs/bindings.md for the format and where it was checked.
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+
+#include "exc/hal/can_frame.hpp"
+#include "exc/hal/can_port.hpp"
+#include "exc/hal/clock.hpp"
+
+namespace exc::hal {
+
+/// Where the tunnel listens and sends. Both addresses must be IPv4 loopback (127.0.0.0/8).
+struct UdpTunnelConfig {
+  std::string local_address = "127.0.0.1";
+  std::uint16_t local_port = 0;  ///< 1..65535
+  std::string remote_address = "127.0.0.1";
+  std::uint16_t remote_port = 0;  ///< 1..65535
+};
+
+/// Counts specific to the tunnel; all datagram rejects are also counted in
+/// CanPortCounters::receive_errors.
+struct UdpTunnelCounters {
+  std::uint64_t datagrams_sent = 0;
+  std::uint64_t datagrams_received = 0;  ///< accepted (well-formed, from the remote)
+  std::uint64_t sequence_gaps = 0;       ///< sequence numbers skipped (lost or not yet arrived)
+  std::uint64_t late_datagrams = 0;      ///< arrived behind the expected sequence (reordered)
+  // Rejects by reason: the whole datagram is dropped, none of its frames are delivered.
+  std::uint64_t rejected_wrong_source = 0;  ///< not from remote address:port
+  std::uint64_t rejected_too_short = 0;     ///< shorter than the 5-byte header
+  std::uint64_t rejected_oversized = 0;     ///< larger than kMaxDatagramBytes
+  std::uint64_t rejected_version = 0;       ///< version != 2
+  std::uint64_t rejected_op_code = 0;       ///< op code != DATA (0)
+  std::uint64_t rejected_truncated = 0;     ///< fewer bytes than the frame count announces
+  std::uint64_t rejected_trailing = 0;      ///< bytes left after the announced frames
+  std::uint64_t rejected_can_fd = 0;        ///< CAN FD frame (len bit 0x80): classic CAN only
+  std::uint64_t rejected_length = 0;        ///< classic frame with len > 8
+  std::uint64_t rejected_identifier = 0;    ///< standard id with bits above 0x7FF
+  std::uint64_t rejected_count = 0;         ///< more frames than kMaxFramesPerDatagram
+};
+
+/// cannelloni-compatible UDP tunnel. Each send() is one datagram with one frame; received
+/// datagrams may carry any number of frames (up to kMaxFramesPerDatagram). Datagrams are a trust
+/// boundary: every field is validated, and a malformed datagram is counted and dropped whole.
+/// Loss and reordering are detected from the 8-bit sequence number (counted, frames of late
+/// datagrams are still delivered).
+///
+/// Real-time: send(), receive(), bus_state(), counters(), tunnel_counters() (noexcept, no heap).
+/// Configuration: open(), set_filters().
+class UdpTunnelPort final : public CanPort {
+ public:
+  struct OpenResult {
+    std::unique_ptr<UdpTunnelPort> port;  ///< null on failure
+    std::string error;                    ///< why it failed; empty on success
+  };
+
+  static constexpr std::uint8_t kVersion = 2;
+  static constexpr std::uint8_t kOpCodeData = 0;
+  static constexpr std::size_t kHeaderBytes = 5;
+  static constexpr std::size_t kFrameHeaderBytes = 5;  ///< can_id (4, big-endian) + len (1)
+  static constexpr std::uint8_t kCanFdLengthFlag = 0x80;
+  static constexpr std::size_t kMaxDatagramBytes = 2048;
+  static constexpr std::size_t kMaxFramesPerDatagram =
+      (kMaxDatagramBytes - kHeaderBytes) / kFrameHeaderBytes;
+  static constexpr std::size_t kMaxFilters = 64;
+  // Linux can_id flag bits as they travel in the datagram.
+  static constexpr std::uint32_t kWireExtendedFlag = 0x80000000U;
+  static constexpr std::uint32_t kWireRemoteFlag = 0x40000000U;
+  static constexpr std::uint32_t kWireErrorFlag = 0x20000000U;
+
+  /// Bind local_address:local_port. Refuses non-loopback addresses and port 0.
+  /// `clock` must outlive the port.
+  [[nodiscard]] static OpenResult open(const UdpTunnelConfig& config, const Clock& clock);
+
+  ~UdpTunnelPort() override;
+
+  SendStatus send(const CanFrame& frame) noexcept override;
+  ReceiveStatus receive(CanFrame& out, std::int64_t deadline_ns) noexcept override;
+  [[nodiscard]] int native_handle() const noexcept override { return fd_; }
+  [[nodiscard]] BusState bus_state() const noexcept override;
+  [[nodiscard]] CanPortCounters counters() const noexcept override;
+  /// Filters are applied in user space on receive (same rule as CanFilter); error frames always
+  /// pass. Refuses more than kMaxFilters or out-of-range id/mask.
+  bool set_filters(std::span<const CanFilter> filters) override;
+
+  [[nodiscard]] UdpTunnelCounters tunnel_counters() const noexcept { return tunnel_; }
+  [[nodiscard]] const UdpTunnelConfig& config() const noexcept { return config_; }
+
+ private:
+  UdpTunnelPort(int fd, UdpTunnelConfig config, std::uint32_t remote_address_be,
+                const Clock& clock) noexcept;
+  /// Validate a whole datagram and queue its frames; false (and counted) when malformed.
+  bool accept_datagram(std::span<const std::uint8_t> datagram, std::int64_t timestamp_ns) noexcept;
+  [[nodiscard]] bool passes_filters(const CanFrame& frame) const noexcept;
+  enum class ReadResult : std::uint8_t { Datagram, Empty, Down, Rejected };
+  ReadResult read_datagram() noexcept;
+
+  int fd_ = -1;
+  UdpTunnelConfig config_;
+  std::uint32_t remote_address_be_ = 0;
+  const Clock* clock_;
+  bool down_ = false;
+  std::uint8_t send_sequence_ = 0;
+  bool have_receive_sequence_ = false;
+  std::uint8_t expected_sequence_ = 0;
+  CanPortCounters counters_{};
+  UdpTunnelCounters tunnel_{};
+  std::uint32_t socket_drops_ = 0;
+  std::array<CanFilter, kMaxFilters> filters_{};
+  std::size_t filter_count_ = 0;
+  std::array<CanFrame, kMaxFramesPerDatagram> pending_{};
+  std::size_t pending_head_ = 0;
+  std::size_t pending_count_ = 0;
+  std::array<std::uint8_t, kMaxDatagramBytes + 1> buffer_{};
+};
+
+}  // namespace exc::hal

@@ -1,0 +1,405 @@
+#include "exc/hal/udp_tunnel_port.hpp"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <ctime>
+#include <utility>
+
+namespace exc::hal {
+
+namespace {
+
+constexpr std::int64_t kNanosecondsPerSecond = 1'000'000'000;
+constexpr int kMaxWaitRounds = 64;
+constexpr int kMaxDatagramsPerReceive = 64;
+
+std::int64_t realtime_now_ns() noexcept {
+  timespec ts{};
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * kNanosecondsPerSecond + ts.tv_nsec;
+}
+
+bool wait_readable(int fd, const Clock& clock, std::int64_t deadline_ns) noexcept {
+  const std::int64_t remaining_ns = deadline_ns - clock.now_ns();
+  if (remaining_ns <= 0) {
+    return false;
+  }
+  pollfd descriptor{fd, POLLIN, 0};
+  const timespec timeout{static_cast<time_t>(remaining_ns / kNanosecondsPerSecond),
+                         static_cast<long>(remaining_ns % kNanosecondsPerSecond)};
+  const int ready = ppoll(&descriptor, 1, &timeout, nullptr);
+  return ready != 0 || clock.now_ns() < deadline_ns;
+}
+
+// Parses a dotted IPv4 loopback address (127.0.0.0/8) into network byte order.
+bool parse_loopback(const std::string& text, std::uint32_t& address_be) {
+  in_addr parsed{};
+  if (::inet_pton(AF_INET, text.c_str(), &parsed) != 1) {
+    return false;
+  }
+  if ((ntohl(parsed.s_addr) >> 24U) != 127U) {
+    return false;
+  }
+  address_be = parsed.s_addr;
+  return true;
+}
+
+std::uint32_t read_u32_be(const std::uint8_t* bytes) noexcept {
+  return (static_cast<std::uint32_t>(bytes[0]) << 24U) |
+         (static_cast<std::uint32_t>(bytes[1]) << 16U) |
+         (static_cast<std::uint32_t>(bytes[2]) << 8U) | static_cast<std::uint32_t>(bytes[3]);
+}
+
+bool filter_ok(const CanFilter& filter) noexcept {
+  const std::uint32_t id_mask =
+      filter.extended ? CanFrame::kExtendedIdMask : CanFrame::kStandardIdMask;
+  return (filter.id & ~id_mask) == 0 && (filter.mask & ~id_mask) == 0;
+}
+
+}  // namespace
+
+UdpTunnelPort::OpenResult UdpTunnelPort::open(const UdpTunnelConfig& config, const Clock& clock) {
+  OpenResult result;
+  std::uint32_t local_be = 0;
+  std::uint32_t remote_be = 0;
+  if (!parse_loopback(config.local_address, local_be)) {
+    result.error = "udp: local address '" + config.local_address +
+                   "' refused: only IPv4 loopback 127.0.0.0/8 is allowed";
+    return result;
+  }
+  if (!parse_loopback(config.remote_address, remote_be)) {
+    result.error = "udp: remote address '" + config.remote_address +
+                   "' refused: only IPv4 loopback 127.0.0.0/8 is allowed";
+    return result;
+  }
+  if (config.local_port == 0 || config.remote_port == 0) {
+    result.error = "udp: local and remote port must be in 1..65535";
+    return result;
+  }
+  const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (fd < 0) {
+    result.error = std::string("udp: socket(AF_INET, SOCK_DGRAM) failed: ") + std::strerror(errno);
+    return result;
+  }
+  const int enable = 1;
+  if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &enable, sizeof(enable)) != 0 ||
+      ::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &enable, sizeof(enable)) != 0) {
+    result.error = std::string("udp: setsockopt failed: ") + std::strerror(errno);
+    ::close(fd);
+    return result;
+  }
+  sockaddr_in local{};
+  local.sin_family = AF_INET;
+  local.sin_port = htons(config.local_port);
+  local.sin_addr.s_addr = local_be;
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&local), sizeof(local)) != 0) {
+    result.error = "udp: bind " + config.local_address + ":" + std::to_string(config.local_port) +
+                   " failed: " + std::strerror(errno);
+    ::close(fd);
+    return result;
+  }
+  result.port.reset(new UdpTunnelPort(fd, config, remote_be, clock));
+  return result;
+}
+
+UdpTunnelPort::UdpTunnelPort(int fd, UdpTunnelConfig config, std::uint32_t remote_address_be,
+                             const Clock& clock) noexcept
+    : fd_(fd), config_(std::move(config)), remote_address_be_(remote_address_be), clock_(&clock) {}
+
+UdpTunnelPort::~UdpTunnelPort() {
+  if (fd_ >= 0) {
+    ::close(fd_);
+  }
+}
+
+BusState UdpTunnelPort::bus_state() const noexcept {
+  return down_ ? BusState::Down : BusState::Active;
+}
+
+CanPortCounters UdpTunnelPort::counters() const noexcept {
+  CanPortCounters result = counters_;
+  result.receive_overruns = socket_drops_;
+  return result;
+}
+
+SendStatus UdpTunnelPort::send(const CanFrame& frame) noexcept {
+  const std::uint32_t id_mask =
+      frame.extended() ? CanFrame::kExtendedIdMask : CanFrame::kStandardIdMask;
+  if (frame.dlc > CanFrame::kMaxDlc || (frame.id & ~id_mask) != 0 || frame.error()) {
+    return SendStatus::Invalid;
+  }
+  std::array<std::uint8_t, kHeaderBytes + kFrameHeaderBytes + CanFrame::kMaxDlc> datagram{};
+  datagram[0] = kVersion;
+  datagram[1] = kOpCodeData;
+  datagram[2] = send_sequence_;
+  datagram[3] = 0;  // frame count, big-endian
+  datagram[4] = 1;
+  std::uint32_t wire_id = frame.id;
+  if (frame.extended()) {
+    wire_id |= kWireExtendedFlag;
+  }
+  if (frame.remote()) {
+    wire_id |= kWireRemoteFlag;
+  }
+  datagram[5] = static_cast<std::uint8_t>(wire_id >> 24U);
+  datagram[6] = static_cast<std::uint8_t>(wire_id >> 16U);
+  datagram[7] = static_cast<std::uint8_t>(wire_id >> 8U);
+  datagram[8] = static_cast<std::uint8_t>(wire_id);
+  datagram[9] = frame.dlc;
+  std::size_t size = kHeaderBytes + kFrameHeaderBytes;
+  if (!frame.remote()) {  // cannelloni sends no data bytes for RTR frames
+    std::memcpy(&datagram[size], frame.data.data(), frame.dlc);
+    size += frame.dlc;
+  }
+  sockaddr_in remote{};
+  remote.sin_family = AF_INET;
+  remote.sin_port = htons(config_.remote_port);
+  remote.sin_addr.s_addr = remote_address_be_;
+  const ssize_t written = ::sendto(fd_, datagram.data(), size, MSG_DONTWAIT,
+                                   reinterpret_cast<const sockaddr*>(&remote), sizeof(remote));
+  if (written == static_cast<ssize_t>(size)) {
+    ++send_sequence_;
+    ++tunnel_.datagrams_sent;
+    ++counters_.frames_sent;
+    down_ = false;
+    return SendStatus::Ok;
+  }
+  const int error_number = written < 0 ? errno : EIO;
+  if (error_number == EAGAIN || error_number == ENOBUFS) {
+    ++counters_.send_would_block;
+    return SendStatus::WouldBlock;
+  }
+  ++counters_.send_errors;
+  return SendStatus::Down;
+}
+
+bool UdpTunnelPort::passes_filters(const CanFrame& frame) const noexcept {
+  if (filter_count_ == 0 || frame.error()) {
+    return true;
+  }
+  for (std::size_t i = 0; i < filter_count_; ++i) {
+    const CanFilter& filter = filters_[i];
+    if (filter.extended == frame.extended() &&
+        (frame.id & filter.mask) == (filter.id & filter.mask)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+bool UdpTunnelPort::accept_datagram(std::span<const std::uint8_t> datagram,
+                                    std::int64_t timestamp_ns) noexcept {
+  auto reject = [this](std::uint64_t& reason) {
+    ++reason;
+    ++counters_.receive_errors;
+    return false;
+  };
+  if (datagram.size() < kHeaderBytes) {
+    return reject(tunnel_.rejected_too_short);
+  }
+  if (datagram.size() > kMaxDatagramBytes) {
+    return reject(tunnel_.rejected_oversized);
+  }
+  if (datagram[0] != kVersion) {
+    return reject(tunnel_.rejected_version);
+  }
+  if (datagram[1] != kOpCodeData) {
+    return reject(tunnel_.rejected_op_code);
+  }
+  const std::uint8_t sequence = datagram[2];
+  const std::size_t count = (static_cast<std::size_t>(datagram[3]) << 8U) | datagram[4];
+  if (count > kMaxFramesPerDatagram) {
+    return reject(tunnel_.rejected_count);
+  }
+  // First pass: validate everything and decode into the free part of the ring. Nothing becomes
+  // visible until the whole datagram has passed.
+  std::size_t offset = kHeaderBytes;
+  std::size_t decoded = 0;
+  const std::size_t free_slots = kMaxFramesPerDatagram - pending_count_;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (datagram.size() - offset < kFrameHeaderBytes) {
+      return reject(tunnel_.rejected_truncated);
+    }
+    const std::uint32_t wire_id = read_u32_be(&datagram[offset]);
+    const std::uint8_t length = datagram[offset + 4];
+    offset += kFrameHeaderBytes;
+    if ((length & kCanFdLengthFlag) != 0) {
+      return reject(tunnel_.rejected_can_fd);
+    }
+    if (length > CanFrame::kMaxDlc) {
+      return reject(tunnel_.rejected_length);
+    }
+    CanFrame frame{};
+    if ((wire_id & kWireErrorFlag) != 0) {
+      frame.id = wire_id & CanFrame::kExtendedIdMask;  // error class bits (CAN_ERR_MASK)
+      frame.flags = CanFrame::kFlagError;
+    } else if ((wire_id & kWireExtendedFlag) != 0) {
+      frame.id = wire_id & CanFrame::kExtendedIdMask;
+      frame.flags = CanFrame::kFlagExtended;
+    } else {
+      if ((wire_id & CanFrame::kExtendedIdMask & ~CanFrame::kStandardIdMask) != 0) {
+        return reject(tunnel_.rejected_identifier);
+      }
+      frame.id = wire_id & CanFrame::kStandardIdMask;
+    }
+    const bool remote = (wire_id & kWireRemoteFlag) != 0 && !frame.error();
+    if (remote) {
+      frame.flags = static_cast<std::uint8_t>(frame.flags | CanFrame::kFlagRemote);
+    }
+    frame.dlc = length;
+    if (!remote) {  // RTR frames carry a length but no data bytes
+      if (datagram.size() - offset < length) {
+        return reject(tunnel_.rejected_truncated);
+      }
+      std::memcpy(frame.data.data(), &datagram[offset], length);
+      offset += length;
+    }
+    frame.timestamp_ns = timestamp_ns;
+    if (passes_filters(frame) && decoded < free_slots) {
+      pending_[(pending_head_ + pending_count_ + decoded) % kMaxFramesPerDatagram] = frame;
+      ++decoded;
+    }
+  }
+  if (offset != datagram.size()) {
+    return reject(tunnel_.rejected_trailing);
+  }
+  // Sequence check (8-bit, wrapping): ahead = skipped datagrams, behind = late arrival.
+  if (have_receive_sequence_) {
+    const auto distance = static_cast<std::uint8_t>(sequence - expected_sequence_);
+    if (distance < 128U) {
+      tunnel_.sequence_gaps += distance;
+      expected_sequence_ = static_cast<std::uint8_t>(sequence + 1U);
+    } else {
+      ++tunnel_.late_datagrams;
+    }
+  } else {
+    have_receive_sequence_ = true;
+    expected_sequence_ = static_cast<std::uint8_t>(sequence + 1U);
+  }
+  ++tunnel_.datagrams_received;
+  for (std::size_t i = 0; i < decoded; ++i) {
+    const CanFrame& frame = pending_[(pending_head_ + pending_count_ + i) % kMaxFramesPerDatagram];
+    if (frame.error()) {
+      ++counters_.error_frames;
+    } else {
+      ++counters_.frames_received;
+    }
+  }
+  pending_count_ += decoded;
+  return true;
+}
+
+UdpTunnelPort::ReadResult UdpTunnelPort::read_datagram() noexcept {
+  sockaddr_in source{};
+  iovec vector{buffer_.data(), buffer_.size()};
+  alignas(cmsghdr)
+      std::array<char, CMSG_SPACE(sizeof(timespec)) + CMSG_SPACE(sizeof(std::uint32_t))>
+          control{};
+  msghdr message{};
+  message.msg_name = &source;
+  message.msg_namelen = sizeof(source);
+  message.msg_iov = &vector;
+  message.msg_iovlen = 1;
+  message.msg_control = control.data();
+  message.msg_controllen = control.size();
+  const ssize_t got = ::recvmsg(fd_, &message, MSG_DONTWAIT);
+  if (got < 0) {
+    const int error_number = errno;
+    if (error_number == EAGAIN || error_number == EINTR) {
+      return ReadResult::Empty;
+    }
+    ++counters_.receive_errors;
+    if (error_number == EBADF || error_number == ENOTSOCK) {
+      down_ = true;
+      return ReadResult::Down;
+    }
+    return ReadResult::Rejected;  // e.g. a queued ICMP error: not fatal for UDP
+  }
+  std::int64_t kernel_realtime_ns = 0;
+  for (cmsghdr* header = CMSG_FIRSTHDR(&message); header != nullptr;
+       header = CMSG_NXTHDR(&message, header)) {
+    if (header->cmsg_level != SOL_SOCKET) {
+      continue;
+    }
+    if (header->cmsg_type == SCM_TIMESTAMPNS) {
+      timespec stamp{};
+      std::memcpy(&stamp, CMSG_DATA(header), sizeof(stamp));
+      kernel_realtime_ns =
+          static_cast<std::int64_t>(stamp.tv_sec) * kNanosecondsPerSecond + stamp.tv_nsec;
+    } else if (header->cmsg_type == SO_RXQ_OVFL) {
+      std::memcpy(&socket_drops_, CMSG_DATA(header), sizeof(socket_drops_));
+    }
+  }
+  if (message.msg_namelen != sizeof(source) || source.sin_family != AF_INET ||
+      source.sin_addr.s_addr != remote_address_be_ ||
+      ntohs(source.sin_port) != config_.remote_port) {
+    ++tunnel_.rejected_wrong_source;
+    ++counters_.receive_errors;
+    return ReadResult::Rejected;
+  }
+  if ((message.msg_flags & MSG_TRUNC) != 0) {
+    ++tunnel_.rejected_oversized;
+    ++counters_.receive_errors;
+    return ReadResult::Rejected;
+  }
+  std::int64_t timestamp_ns = clock_->now_ns();
+  if (kernel_realtime_ns != 0) {
+    const std::int64_t age_ns = realtime_now_ns() - kernel_realtime_ns;
+    if (age_ns > 0) {
+      timestamp_ns -= age_ns;
+    }
+  }
+  const std::span<const std::uint8_t> datagram(buffer_.data(), static_cast<std::size_t>(got));
+  return accept_datagram(datagram, timestamp_ns) ? ReadResult::Datagram : ReadResult::Rejected;
+}
+
+ReceiveStatus UdpTunnelPort::receive(CanFrame& out, std::int64_t deadline_ns) noexcept {
+  if (fd_ < 0) {
+    return ReceiveStatus::Down;
+  }
+  for (int round = 0; round < kMaxWaitRounds; ++round) {
+    for (int attempt = 0; attempt < kMaxDatagramsPerReceive; ++attempt) {
+      if (pending_count_ > 0) {
+        out = pending_[pending_head_];
+        pending_head_ = (pending_head_ + 1) % kMaxFramesPerDatagram;
+        --pending_count_;
+        return ReceiveStatus::Frame;
+      }
+      const ReadResult result = read_datagram();
+      if (result == ReadResult::Down) {
+        return ReceiveStatus::Down;
+      }
+      if (result == ReadResult::Empty) {
+        break;
+      }
+    }
+    if (pending_count_ == 0 && !wait_readable(fd_, *clock_, deadline_ns)) {
+      return ReceiveStatus::Timeout;
+    }
+  }
+  return ReceiveStatus::Timeout;
+}
+
+bool UdpTunnelPort::set_filters(std::span<const CanFilter> filters) {
+  if (filters.size() > kMaxFilters) {
+    return false;
+  }
+  for (const CanFilter& filter : filters) {
+    if (!filter_ok(filter)) {
+      return false;
+    }
+  }
+  for (std::size_t i = 0; i < filters.size(); ++i) {
+    filters_[i] = filters[i];
+  }
+  filter_count_ = filters.size();
+  return true;
+}
+
+}  // namespace exc::hal

@@ -1,0 +1,11 @@
+# uml tier: SocketCAN on real vcan0 inside user-mode Linux (tests/uml/uml-run.sh).
+# The test binaries are built everywhere but run only through uml-run.sh, never directly on the
+# host (whose kernel has no CAN).
+add_executable(hal_bindings_uml_tests bindings_uml_test.cpp)
+exc_target_defaults(hal_bindings_uml_tests)
+target_link_libraries(hal_bindings_uml_tests PRIVATE exc::hal GTest::gtest GTest::gtest_main)
+
+add_test(NAME uml.hal_bindings
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/uml-run.sh -t 60 $<TARGET_FILE:hal_bindings_uml_tests>
+          --gtest_brief=0)
+set_tests_properties(uml.hal_bindings PROPERTIES LABELS uml TIMEOUT 120)
