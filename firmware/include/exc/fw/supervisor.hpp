@@ -63,7 +63,9 @@ constexpr bool has_fault(FaultMask mask, Fault fault) noexcept {
   return (mask & fault_bit(fault)) != 0;
 }
 
-/// The CANopen nodes the controller supervises, in this order in SupervisorInputs::nodes.
+/// The CANopen nodes the controller supervises, in this order in SupervisorInputs::nodes: the
+/// three encoders then the three valves, each in joint order (boom, stick, bucket), i.e. the
+/// protocol's encoder node ids followed by its valve node ids.
 enum class SupervisedNode : std::uint8_t {
   EncoderBoom,
   EncoderStick,
