@@ -1,0 +1,211 @@
+// ControllerBus + PlantBus over the MemoryBus on simulated time.
+#include <gtest/gtest.h>
+
+#include "device_exchange.hpp"
+#include "exc/hal/memory_bus.hpp"
+
+namespace exc::hal {
+namespace {
+
+TEST(DeviceExchange, OverMemoryBus) {
+  SimulatedClock clock(1'000'000'000);
+  MemoryBus bus;
+  auto& controller_side = bus.add_endpoint(clock);
+  auto& plant_side = bus.add_endpoint(clock);
+  testing::run_device_exchange(controller_side, plant_side, clock);
+  EXPECT_EQ(bus.overflows(), 0U);
+}
+
+/// Lockstep-style setup in Operational from the start.
+struct Rig {
+  SimulatedClock clock{0};
+  MemoryBus bus;
+  MemoryBus::Endpoint& controller_side = bus.add_endpoint(clock);
+  MemoryBus::Endpoint& plant_side = bus.add_endpoint(clock);
+  ControllerBus controller{controller_side, clock};
+  PlantBus plant{plant_side, clock, [] {
+                   PlantBusConfig config;
+                   config.start_operational = true;
+                   return config;
+                 }()};
+
+  /// One lockstep cycle: SYNC, encoders, demands; returns whether the cycle completed.
+  bool cycle(const std::array<double, kJointCount>& torque_Nm) {
+    (void)controller.send_sync();
+    (void)plant.poll(clock.now_ns());
+    const bool complete = controller.poll(clock.now_ns()).complete;
+    (void)controller.send_torque_demands(torque_Nm, ValveMode::Active);
+    (void)plant.poll(clock.now_ns());
+    clock.advance(1'000'000);
+    return complete;
+  }
+};
+
+TEST(DeviceExchange, CorruptedFrameInFlightIsRejectedAndCounted) {
+  Rig rig;
+  (void)rig.plant.poll(0);  // boot-up heartbeats
+  ASSERT_TRUE(rig.cycle({0, 0, 0}));
+  // Corrupt the stick encoder's next frame: a reserved status bit flips on the wire.
+  int corrupted = 0;
+  rig.bus.set_hook([&](CanFrame& frame, std::size_t, std::size_t) {
+    if (frame.id == encoder_position_id(Joint::Stick) && corrupted == 0) {
+      frame.data[4] |= 0x20;
+      ++corrupted;
+    }
+    return FrameFate{};
+  });
+  EXPECT_FALSE(rig.cycle({0, 0, 0}));
+  EXPECT_EQ(corrupted, 1);
+  EXPECT_EQ(rig.controller.rejects()[RejectReason::ReservedBitsSet], 1U);
+  EXPECT_FALSE(rig.controller.encoder(Joint::Stick).fresh);
+  EXPECT_TRUE(rig.cycle({0, 0, 0}));
+  EXPECT_EQ(rig.controller.rejects().total(), 1U);
+}
+
+TEST(DeviceExchange, DroppedEncoderFrameLeavesCycleIncomplete) {
+  Rig rig;
+  (void)rig.plant.poll(0);
+  rig.bus.set_hook([&](CanFrame& frame, std::size_t, std::size_t) {
+    FrameFate fate;
+    fate.drop = frame.id == encoder_position_id(Joint::Bucket);
+    return fate;
+  });
+  EXPECT_FALSE(rig.cycle({0, 0, 0}));
+  EXPECT_TRUE(rig.controller.encoder(Joint::Boom).fresh);
+  EXPECT_FALSE(rig.controller.encoder(Joint::Bucket).fresh);
+}
+
+TEST(DeviceExchange, DelayedEncoderFramesArriveStaleAndAreRejected) {
+  Rig rig;
+  (void)rig.plant.poll(0);
+  ASSERT_TRUE(rig.cycle({0, 0, 0}));
+  bool delayed = false;
+  rig.bus.set_hook([&](CanFrame& frame, std::size_t, std::size_t) {
+    FrameFate fate;
+    if (frame.id == encoder_position_id(Joint::Boom) && !delayed) {
+      fate.delay_ns = 500'000;  // due after the controller has polled this cycle
+      delayed = true;
+    }
+    return fate;
+  });
+  // The late boom frame also holds back the stick and bucket frames queued behind it.
+  EXPECT_FALSE(rig.cycle({0, 0, 0}));
+  EXPECT_FALSE(rig.controller.encoder(Joint::Stick).fresh);
+  EXPECT_EQ(rig.controller.rejects().total(), 0U);
+  // Next cycle: the three late frames carry the old counter and are rejected as stale; the
+  // fresh ones behind them complete the cycle.
+  EXPECT_TRUE(rig.cycle({0, 0, 0}));
+  EXPECT_EQ(rig.controller.rejects()[RejectReason::StaleCounter], 3U);
+  EXPECT_EQ(rig.controller.rejects().total(), 3U);
+}
+
+TEST(PlantBus, StaleAndRepeatedDemandsAreRejected) {
+  Rig rig;
+  (void)rig.plant.poll(0);
+  ASSERT_TRUE(rig.cycle({50.0, 50.0, 50.0}));
+  ASSERT_TRUE(rig.cycle({100.0, 100.0, 100.0}));
+  const std::uint8_t counter = rig.controller.sync_counter();
+  ASSERT_EQ(counter, 2);
+  // Repeat of the demand already applied for this SYNC.
+  (void)rig.controller_side.send(
+      encode(ValveDemand{Joint::Boom, 5000.0, ValveMode::Active, counter}).value);
+  // A demand for an older SYNC.
+  (void)rig.controller_side.send(encode(ValveDemand{Joint::Stick, 5000.0, ValveMode::Active,
+                                                    static_cast<std::uint8_t>(counter - 1)})
+                                     .value);
+  (void)rig.plant.poll(rig.clock.now_ns());
+  EXPECT_EQ(rig.plant.rejects()[RejectReason::RepeatedCounter], 1U);
+  EXPECT_EQ(rig.plant.rejects()[RejectReason::StaleCounter], 1U);
+  EXPECT_EQ(rig.plant.valve(Joint::Boom).torque_Nm, 100.0);
+  EXPECT_EQ(rig.plant.valve(Joint::Stick).torque_Nm, 100.0);
+}
+
+TEST(PlantBus, PreOperationalValvesRefuseDemandsAndHold) {
+  SimulatedClock clock;
+  MemoryBus bus;
+  auto& a = bus.add_endpoint(clock);
+  auto& b = bus.add_endpoint(clock);
+  ControllerBus controller(a, clock);
+  PlantBus plant(b, clock);
+  (void)plant.poll(0);
+  (void)controller.send_sync();
+  (void)plant.poll(0);
+  EXPECT_FALSE(controller.poll(0).complete);
+  (void)controller.send_torque_demands({1.0, 1.0, 1.0}, ValveMode::Active);
+  (void)plant.poll(0);
+  EXPECT_EQ(plant.rejects()[RejectReason::NotOperational], 3U);
+  for (std::size_t j = 0; j < kJointCount; ++j) {
+    EXPECT_EQ(plant.valve(static_cast<Joint>(j)).mode, ValveMode::Hold);
+  }
+}
+
+TEST(PlantBus, ValveFaultForcesHoldAndSendsEmergency) {
+  Rig rig;
+  (void)rig.plant.poll(0);
+  ASSERT_TRUE(rig.cycle({100.0, 100.0, 100.0}));
+  rig.plant.set_valve_fault(Joint::Stick, true);
+  EXPECT_EQ(rig.plant.valve(Joint::Stick).mode, ValveMode::Hold);
+  (void)rig.cycle({100.0, 100.0, 100.0});
+  (void)rig.controller.poll(rig.clock.now_ns());
+  EXPECT_TRUE(rig.controller.valve_node_status(Joint::Stick).in_error);
+  EXPECT_EQ(rig.controller.valve_node_status(Joint::Stick).last_emergency.error_code,
+            kEmcyDeviceHardware);
+  EXPECT_EQ(rig.plant.valve(Joint::Stick).mode, ValveMode::Hold);
+  EXPECT_EQ(rig.plant.valve(Joint::Boom).mode, ValveMode::Active);
+}
+
+TEST(PlantBus, ControllerHeartbeatLossHoldsValves) {
+  SimulatedClock clock;
+  MemoryBus bus;
+  auto& a = bus.add_endpoint(clock);
+  auto& b = bus.add_endpoint(clock);
+  ControllerBus controller(a, clock);
+  PlantBusConfig config;
+  config.start_operational = true;
+  config.controller_heartbeat_timeout_ns = 50'000'000;
+  config.command_timeout_ns = 1'000'000'000;
+  PlantBus plant(b, clock, config);
+  (void)plant.poll(0);
+  (void)controller.send_heartbeat(NmtState::Operational);
+  for (int k = 0; k < 100; ++k) {
+    (void)controller.send_sync();
+    (void)plant.poll(clock.now_ns());
+    (void)controller.poll(clock.now_ns());
+    (void)controller.send_torque_demands({1.0, 1.0, 1.0}, ValveMode::Active);
+    (void)plant.poll(clock.now_ns());
+    clock.advance(1'000'000);
+  }
+  EXPECT_EQ(plant.valve(Joint::Boom).mode, ValveMode::Hold);
+  EXPECT_GT(plant.controller_heartbeat_age_ns(), config.controller_heartbeat_timeout_ns);
+}
+
+TEST(PlantBus, NonFinitePositionIsReportedAsEncoderError) {
+  Rig rig;
+  (void)rig.plant.poll(0);
+  rig.plant.set_positions({0.1, std::numeric_limits<double>::quiet_NaN(), 0.2});
+  EXPECT_TRUE(rig.cycle({0, 0, 0}));
+  EXPECT_TRUE(rig.controller.encoder(Joint::Boom).usable());
+  EXPECT_FALSE(rig.controller.encoder(Joint::Stick).usable());
+  EXPECT_NE(rig.controller.encoder(Joint::Stick).status & kEncoderStatusError, 0);
+}
+
+TEST(ControllerBus, FramesOnlyTheControllerSendsAreUnexpected) {
+  SimulatedClock clock;
+  MemoryBus bus;
+  auto& a = bus.add_endpoint(clock);
+  auto& b = bus.add_endpoint(clock);
+  ControllerBus controller(a, clock);
+  (void)b.send(encode(SyncMessage{3}).value);
+  (void)b.send(encode(NmtMessage{NmtCommand::Start, 0}).value);
+  (void)b.send(encode(ValveDemand{Joint::Boom, 0.0, ValveMode::Hold, 3}).value);
+  (void)b.send(encode(Heartbeat{kControllerNode, NmtState::Operational}).value);
+  CanFrame unknown;
+  unknown.id = 0x555;
+  (void)b.send(unknown);
+  (void)controller.poll(0);
+  EXPECT_EQ(controller.rejects()[RejectReason::UnexpectedId], 4U);
+  EXPECT_EQ(controller.rejects()[RejectReason::UnknownId], 1U);
+}
+
+}  // namespace
+}  // namespace exc::hal
