@@ -11,6 +11,7 @@
 #include <functional>
 #include <limits>
 #include <new>
+#include <random>
 #include <set>
 #include <string>
 
@@ -659,6 +660,66 @@ TEST_F(SupervisorTest, FirstFaultRecordKeepsTheFirstAndReportsLaterFaults) {
   out = step(later);
   EXPECT_FALSE(out.fault_raised);
   EXPECT_EQ(out.raised_faults, 0u);
+}
+
+TEST(SupervisorInvariants, HoldUnlessRunAndNoExitFromFaultWithoutReset) {
+  // Random, mostly healthy cycles with occasional faults and requests; fixed seed.
+  std::mt19937 random(20261212);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  Supervisor supervisor{};
+  SupervisorState previous = supervisor.state();
+  bool previous_run = false;
+  bool previous_reset = false;
+  std::set<SupervisorState> visited;
+  for (int cycle = 0; cycle < 200000; ++cycle) {
+    SupervisorInputs in = healthy(static_cast<std::int64_t>(cycle) * kCycleNs);
+    const double r = unit(random);
+    if (r < 0.002) {
+      in.bus_state = BusState::BusOff;
+    } else if (r < 0.004) {
+      in.joints[1].missed_cycles = 6;
+      in.joints[1].sample_fresh = false;
+    } else if (r < 0.006) {
+      in.joints[0].tracking_error_rad = 0.5;
+    } else if (r < 0.008) {
+      in.nodes[2].heartbeat_age_ns = 400'000'000;
+    }
+    in.run_request = unit(random) < 0.3;
+    in.reset_request = unit(random) < 0.3;
+    in.stop_request = cycle > 190000 && unit(random) < 0.001;
+    const SupervisorOutput out = supervisor.update(in);
+    visited.insert(out.state);
+    const bool run_edge = in.run_request && !previous_run;
+    const bool reset_edge = in.reset_request && !previous_reset;
+    ASSERT_EQ(out.command_mode == CommandMode::Track, out.state == SupervisorState::Run) << cycle;
+    ASSERT_EQ(out.raised_faults & ~out.latched_faults, 0u) << cycle;
+    ASSERT_EQ(out.fault_raised, out.raised_faults != 0) << cycle;
+    if (out.state != SupervisorState::Stopped && out.state != SupervisorState::Fault) {
+      ASSERT_EQ(out.active_faults, 0u) << cycle;
+      ASSERT_EQ(out.latched_faults, 0u) << cycle;
+    }
+    if (previous == SupervisorState::Fault && out.state != SupervisorState::Fault &&
+        out.state != SupervisorState::Stopped) {
+      ASSERT_TRUE(reset_edge) << cycle;
+      ASSERT_EQ(out.state, SupervisorState::PreOperational) << cycle;
+    }
+    if (previous != SupervisorState::Run && out.state == SupervisorState::Run) {
+      ASSERT_EQ(previous, SupervisorState::Ready) << cycle;
+      ASSERT_TRUE(run_edge) << cycle;
+    }
+    if (previous == SupervisorState::Stopped) {
+      ASSERT_EQ(out.state, SupervisorState::Stopped) << cycle;
+    }
+    previous = out.state;
+    previous_run = in.run_request;
+    previous_reset = in.reset_request;
+  }
+  // The walk went through every state after BOOT (left on the first, healthy, cycle).
+  for (const SupervisorState state :
+       {SupervisorState::PreOperational, SupervisorState::Ready, SupervisorState::Run,
+        SupervisorState::Fault, SupervisorState::Stopped}) {
+    EXPECT_TRUE(visited.count(state) == 1) << to_string(state);
+  }
 }
 
 // ---------------------------------------------------------------------------------------------
