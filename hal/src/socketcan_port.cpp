@@ -287,8 +287,11 @@ void SocketCanPort::apply_error_frame(const CanFrame& frame) noexcept {
 }
 
 ReceiveStatus SocketCanPort::receive(CanFrame& out, std::int64_t deadline_ns) noexcept {
-  if (down_ && !interface_up()) {
-    return ReceiveStatus::Down;
+  if (down_) {
+    if (!interface_up()) {
+      return ReceiveStatus::Down;
+    }
+    down_ = false;  // the link is back
   }
   int skipped = 0;
   for (int round = 0; round < kMaxWaitRounds; ++round) {

@@ -4,8 +4,12 @@
 add_executable(hal_bindings_uml_tests bindings_uml_test.cpp)
 exc_target_defaults(hal_bindings_uml_tests)
 target_link_libraries(hal_bindings_uml_tests PRIVATE exc::hal GTest::gtest GTest::gtest_main)
+# The device-level exchange shared by all bindings (tests/unit/hal/device_exchange.hpp).
+if(EXISTS ${PROJECT_SOURCE_DIR}/tests/unit/hal/device_exchange.hpp)
+  target_sources(hal_bindings_uml_tests PRIVATE bindings_device_exchange_uml_test.cpp)
+  target_include_directories(hal_bindings_uml_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/hal)
+endif()
 
 add_test(NAME uml.hal_bindings
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/uml-run.sh -t 60 $<TARGET_FILE:hal_bindings_uml_tests>
-          --gtest_brief=0)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/uml-run.sh -t 60 $<TARGET_FILE:hal_bindings_uml_tests>)
 set_tests_properties(uml.hal_bindings PROPERTIES LABELS uml TIMEOUT 120)

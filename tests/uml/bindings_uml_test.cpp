@@ -345,6 +345,36 @@ TEST(SocketCanUml, TwoPortsExchangeBothDirections) {
   EXPECT_EQ(right->counters().receive_overruns, 0U);
 }
 
+// Frames the socket's receive queue could not hold are counted from SO_RXQ_OVFL.
+TEST(SocketCanUml, ReceiveQueueOverflowIsCounted) {
+  MonotonicClock clock;
+  auto port = open_vcan(clock);
+  ASSERT_TRUE(port);
+  RawCanSocket sender;
+  ASSERT_TRUE(sender.ok());
+  constexpr int kFrames = 3000;  // far beyond the default receive buffer of a few hundred frames
+  for (int i = 0; i < kFrames; ++i) {
+    ASSERT_TRUE(sender.send(0x200, {static_cast<std::uint8_t>(i)}));
+  }
+  std::uint64_t delivered = 0;
+  CanFrame frame;
+  while (port->receive(frame, clock.now_ns() + kSecondNs / 5) == ReceiveStatus::Frame) {
+    ++delivered;
+  }
+  // The kernel reports the drop count with the next frame it queues (SO_RXQ_OVFL semantics).
+  ASSERT_TRUE(sender.send(0x201, {}));
+  ASSERT_EQ(port->receive(frame, clock.now_ns() + 5 * kSecondNs), ReceiveStatus::Frame);
+  EXPECT_EQ(frame.id, 0x201U);
+  ++delivered;
+  const std::uint64_t overruns = port->counters().receive_overruns;
+  EXPECT_GT(delivered, 1U);
+  EXPECT_GT(overruns, 0U) << "delivered " << delivered;
+  // Every frame is either delivered or counted as lost, none both.
+  EXPECT_LE(delivered + overruns, static_cast<std::uint64_t>(kFrames + 1))
+      << "delivered " << delivered << " overruns " << overruns;
+  EXPECT_EQ(port->counters().frames_received, delivered);
+}
+
 // Last: takes vcan0 down and up again.
 TEST(SocketCanUml, InterfaceDownIsReportedAndRecovers) {
   MonotonicClock clock;

@@ -24,8 +24,12 @@ namespace exc::hal {
 /// - send() to a full queue (ENOBUFS / EAGAIN) drops the frame, counts it and returns WouldBlock;
 ///   ENETDOWN returns Down; while the controller reports bus-off send() returns BusOff and sends
 ///   nothing until an error frame reports "restarted" or "back to error active".
-/// - Frames lost in the socket receive queue are counted from SO_RXQ_OVFL, frames lost in the
-///   controller from CAN_ERR_CRTL_RX_OVERFLOW error frames, both in receive_overruns.
+/// - Frames lost in the socket receive queue are counted from SO_RXQ_OVFL (the kernel reports
+///   the drop count with the next frame it queues, so the count shows up one frame late), frames
+///   lost in the controller from CAN_ERR_CRTL_RX/TX_OVERFLOW error frames; both in
+///   receive_overruns.
+/// - Interface down: send() and receive() return Down (ENETDOWN), bus_state() is Down until the
+///   link is back up (checked by the next receive(), or a send() that succeeds).
 ///
 /// Real-time: send(), receive(), bus_state(), counters(), native_handle() (noexcept, no heap).
 /// Configuration: open(), set_filters() (may allocate).
