@@ -4,53 +4,15 @@
 
 #include <gtest/gtest.h>
 
-#include <atomic>
+#include "exc/test/allocation_counter.hpp"
+
 #include <cstddef>
 #include <cstdint>
-#include <cstdlib>
 #include <functional>
 #include <limits>
-#include <new>
 #include <random>
 #include <set>
 #include <string>
-
-// Minimal allocation counter for this executable: every operator new goes through here.
-// GCC 12 at -O2 inlines these and then flags malloc/free against new/delete
-// (-Wmismatched-new-delete), a false positive for replacement operators built on malloc/free.
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-namespace {
-std::atomic<std::size_t> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) {
-  return operator new(size);
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
-void operator delete[](void* p, std::size_t) noexcept {
-  std::free(p);
-}
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 namespace exc::fw {
 namespace {
@@ -795,7 +757,7 @@ TEST(SupervisorAllocation, UpdateNeverAllocates) {
   stop.stop_request = true;
   Supervisor supervisor{};
 
-  const std::size_t before = g_allocations.load();
+  exc::test::AllocationGuard guard;
   std::size_t faults = 0;
   std::size_t runs = 0;
   for (int round = 0; round < 3; ++round) {
@@ -813,14 +775,14 @@ TEST(SupervisorAllocation, UpdateNeverAllocates) {
     supervisor.update(reset);
   }
   supervisor.update(stop);
-  const std::size_t after = g_allocations.load();
-  EXPECT_EQ(after - before, 0u);
+  const std::size_t allocations = guard.allocations();
+  EXPECT_EQ(allocations, 0u);
   EXPECT_EQ(runs, 3u);
   EXPECT_EQ(faults, 3u);
   EXPECT_EQ(supervisor.state(), SupervisorState::Stopped);
   // The counter itself works.
   auto* probe = new int(1);
-  EXPECT_GT(g_allocations.load(), after);
+  EXPECT_GT(guard.allocations(), allocations);
   delete probe;
 }
 
