@@ -5,7 +5,8 @@ exc_add_gtest(NAME hal_unit_tests
     memory_bus_test.cpp
     device_exchange_test.cpp
     bus_load_test.cpp
-  LIBS exc::hal
+    realtime_allocation_test.cpp
+  LIBS exc::hal exc::test_support
   LABELS unit)
 
 # DBC cross-check: the C++ codecs against docs/can/excavator.dbc read by an independent parser

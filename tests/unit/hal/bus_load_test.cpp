@@ -55,6 +55,16 @@ TEST(BusLoad, BudgetAtOneKilohertz) {
   EXPECT_NEAR(100.0 * average_bits / kBitsPerPeriod, 75.505, 1e-9);
   EXPECT_EQ(cyclic_bits + blocking_bits, 860U);
   EXPECT_LT(cyclic_bits + blocking_bits, static_cast<std::uint32_t>(kBitsPerPeriod));
+
+  // Best case (no stuff bits: 44 + 8n + 3) of the cyclic set, and the rejected alternative of a
+  // valve status PDO every period.
+  auto unstuffed = [](std::uint8_t dlc) { return 44U + 8U * dlc + 3U; };
+  const std::uint32_t best_bits =
+      unstuffed(kSyncDlc) + 3U * unstuffed(kEncoderPositionDlc) + 3U * unstuffed(kValveDemandDlc);
+  EXPECT_EQ(best_bits, 601U);
+  const double status_every_period_bits =
+      cyclic_bits + 3.0 * worst_case_frame_bits(kValveStatusDlc) + heartbeat_bits;
+  EXPECT_NEAR(100.0 * status_every_period_bits / kBitsPerPeriod, 98.455, 1e-9);
 }
 
 }  // namespace
