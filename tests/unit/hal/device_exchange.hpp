@@ -25,6 +25,9 @@ struct DeviceExchangeOptions {
   std::int64_t wait_budget_ns = 500'000'000;     ///< longest wait for any one event
   int cycles = 300;                              ///< SYNC cycles (> 240: the counter wraps)
   std::int64_t command_timeout_ns = 20'000'000;  ///< plant valve command timeout
+  /// Allowed heartbeat age beyond the 100 ms producer period (transport latency, scheduling);
+  /// a missed heartbeat would show as a full extra period.
+  std::int64_t heartbeat_slack_ns = 50'000'000;
 };
 
 inline void run_device_exchange(CanPort& controller_side, CanPort& plant_side, Clock& clock,
@@ -222,7 +225,7 @@ inline void run_device_exchange(CanPort& controller_side, CanPort& plant_side, C
   (void)pump([&] { return clock.now_ns() >= quiet_until_ns; });
   for (const NodeStatus& node : controller.node_status()) {
     EXPECT_LE(controller.heartbeat_age_ns(node.node),
-              config.heartbeat_period_ns + config.heartbeat_period_ns / 2)
+              config.heartbeat_period_ns + options.heartbeat_slack_ns)
         << "node " << static_cast<int>(node.node);
   }
   EXPECT_EQ(controller.heartbeat_age_ns(0x30), kNeverSeen_ns);

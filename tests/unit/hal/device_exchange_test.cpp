@@ -16,6 +16,17 @@ TEST(DeviceExchange, OverMemoryBus) {
   EXPECT_EQ(bus.overflows(), 0U);
 }
 
+TEST(DeviceExchange, OverMemoryBusOnTheMonotonicClock) {
+  // The same exchange on real time, as the SocketCAN and UDP bindings run it (about 0.5 s).
+  MonotonicClock clock;
+  MemoryBus bus;
+  auto& controller_side = bus.add_endpoint(clock);
+  auto& plant_side = bus.add_endpoint(clock);
+  testing::DeviceExchangeOptions options;
+  options.step_ns = 200'000;
+  testing::run_device_exchange(controller_side, plant_side, clock, options);
+}
+
 /// Lockstep-style setup in Operational from the start.
 struct Rig {
   SimulatedClock clock{0};
