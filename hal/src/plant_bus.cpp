@@ -24,7 +24,14 @@ void PlantBus::set_positions(const std::array<double, kJointCount>& position_rad
 }
 
 void PlantBus::set_encoder_status(Joint joint, std::uint8_t status) noexcept {
-  encoder_status_[index(joint)] = static_cast<std::uint8_t>(status & ~kEncoderStatusReserved);
+  const auto cleaned = static_cast<std::uint8_t>(status & ~kEncoderStatusReserved);
+  const bool was_error = (encoder_status_[index(joint)] & kEncoderStatusError) != 0;
+  const bool is_error = (cleaned & kEncoderStatusError) != 0;
+  encoder_status_[index(joint)] = cleaned;
+  if (was_error != is_error) {  // a sensor fault and its clearing are announced by EMCY
+    (void)send_emergency(encoder_node(joint), is_error ? kEmcySensor : kEmcyNoError,
+                         is_error ? kErrorRegisterGeneric : 0);
+  }
 }
 
 void PlantBus::set_encoder_silent(Joint joint, bool silent) noexcept {

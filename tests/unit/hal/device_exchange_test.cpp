@@ -200,6 +200,22 @@ TEST(PlantBus, NonFinitePositionIsReportedAsEncoderError) {
   EXPECT_NE(rig.controller.encoder(Joint::Stick).status & kEncoderStatusError, 0);
 }
 
+TEST(PlantBus, EncoderFaultIsReportedInStatusAndByEmergency) {
+  Rig rig;
+  (void)rig.plant.poll(0);
+  rig.plant.set_encoder_status(Joint::Boom, kEncoderStatusError);
+  EXPECT_TRUE(rig.cycle({0, 0, 0}));
+  EXPECT_FALSE(rig.controller.encoder(Joint::Boom).usable());
+  EXPECT_TRUE(rig.controller.encoder(Joint::Stick).usable());
+  EXPECT_TRUE(rig.controller.encoder_node_status(Joint::Boom).in_error);
+  EXPECT_EQ(rig.controller.encoder_node_status(Joint::Boom).last_emergency.error_code, kEmcySensor);
+  rig.plant.set_encoder_status(Joint::Boom, kEncoderStatusValid);
+  EXPECT_TRUE(rig.cycle({0, 0, 0}));
+  EXPECT_TRUE(rig.controller.encoder(Joint::Boom).usable());
+  EXPECT_FALSE(rig.controller.encoder_node_status(Joint::Boom).in_error);
+  EXPECT_EQ(rig.controller.encoder_node_status(Joint::Boom).emergency_count, 1U);
+}
+
 TEST(ControllerBus, FramesOnlyTheControllerSendsAreUnexpected) {
   SimulatedClock clock;
   MemoryBus bus;

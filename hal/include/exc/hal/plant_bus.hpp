@@ -59,7 +59,8 @@ class PlantBus {
   /// Joint positions [rad] the encoders report from now on (quantised to counts, wrapped to
   /// [-π, π)). A non-finite position is reported with the Error status bit and 0 counts.
   void set_positions(const std::array<double, kJointCount>& position_rad) noexcept;
-  /// Fault injection: status byte reported by one encoder (default Valid).
+  /// Fault injection: status byte reported by one encoder (default Valid; reserved bits are
+  /// cleared). Setting or clearing the Error bit sends EMCY 0x7300 / 0x0000 from that encoder.
   void set_encoder_status(Joint joint, std::uint8_t status) noexcept;
   /// Fault injection: a silent encoder stops answering SYNC.
   void set_encoder_silent(Joint joint, bool silent) noexcept;
