@@ -11,6 +11,7 @@ exc_add_gtest(NAME control_unit_tests
     ${PROJECT_SOURCE_DIR}/firmware/control/src/pd.cpp
     ${PROJECT_SOURCE_DIR}/firmware/control/src/estimator.cpp
     ${PROJECT_SOURCE_DIR}/firmware/control/src/trajectory.cpp
+    ${PROJECT_SOURCE_DIR}/firmware/control/src/control_laws.cpp
   LIBS exc_fw_types exc::test_support
   LABELS unit)
 target_compile_definitions(control_unit_tests PRIVATE EIGEN_RUNTIME_NO_MALLOC)

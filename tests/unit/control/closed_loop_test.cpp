@@ -98,5 +98,85 @@ TEST(ClosedLoop, TunedBeatsMatchingPdByTenfold) {
   }
 }
 
+// The tuned law with the toy inertias halved and doubled (m unchanged): still < 0.005 rad, ≥ 10×.
+TEST(ClosedLoop, TunedToleratesInertiaMismatch) {
+  const DiggingCycleConfig cycle = one_cycle();
+  const DiggingTrajectory trajectory(cycle, cycle.waypoints_rad.back());
+  const double duration_s = trajectory.total_time_s() + 1.0;
+  const double settle_s = trajectory.lead_in_time_s();
+  const RobustAdaptiveConfig config = RobustAdaptiveConfig::tuned();
+  for (double factor : {0.5, 2.0}) {
+    test::ToyPlantConfig plant;
+    plant.inertia_kg_m2 *= factor;
+    RobustAdaptiveLaw adaptive(config);
+    PdLaw pd(PdConfig::matching(config));
+    const auto a = test::run_closed_loop(adaptive, trajectory, duration_s, settle_s, plant);
+    const auto p = test::run_closed_loop(pd, trajectory, duration_s, settle_s, plant);
+    ASSERT_TRUE(a.finite);
+    std::printf(
+        "inertia x%.1f: adaptive max|e| after lead-in %.3g %.3g %.3g rad, pd %.3g %.3g %.3g\n",
+        factor, a.max_abs_error_after_rad(0), a.max_abs_error_after_rad(1),
+        a.max_abs_error_after_rad(2), p.max_abs_error_after_rad(0), p.max_abs_error_after_rad(1),
+        p.max_abs_error_after_rad(2));
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_LT(a.max_abs_error_after_rad(i), 0.005) << "joint " << i << " x" << factor;
+      EXPECT_LT(10.0 * a.max_abs_error_after_rad(i), p.max_abs_error_after_rad(i))
+          << "joint " << i << " x" << factor;
+    }
+  }
+}
+
+// The margin of the gain cap (docs/controller.md, "Stability margin"): the peak torque as g_max
+// grows. Up to 400 1/s the peaks stay well inside the limits; the printout shows where they reach
+// the limits (ringing on the quantisation noise through the velocity estimate's lag).
+TEST(ClosedLoop, GainCapMargin) {
+  const DiggingCycleConfig cycle = one_cycle();
+  const DiggingTrajectory trajectory(cycle, cycle.waypoints_rad.back());
+  const double duration_s = trajectory.total_time_s() + 1.0;
+  for (double cap : {200.0, 400.0, 600.0, 800.0}) {
+    RobustAdaptiveConfig config = RobustAdaptiveConfig::tuned();
+    config.max_robust_gain_1_s = cap;
+    RobustAdaptiveLaw law(config);
+    const auto result =
+        test::run_closed_loop(law, trajectory, duration_s, trajectory.lead_in_time_s());
+    const Vec3 peak_fraction = result.max_abs_torque_Nm.cwiseQuotient(config.torque_limit_Nm);
+    const Vec3 peak_after = result.max_abs_torque_after_Nm.cwiseQuotient(config.torque_limit_Nm);
+    std::printf(
+        "g_max %4.0f 1/s: peak torque / limit %.2f %.2f %.2f (after lead-in %.2f %.2f %.2f), "
+        "max|e| after lead-in %.3g %.3g %.3g rad\n",
+        cap, peak_fraction(0), peak_fraction(1), peak_fraction(2), peak_after(0), peak_after(1),
+        peak_after(2), result.max_abs_error_after_rad(0), result.max_abs_error_after_rad(1),
+        result.max_abs_error_after_rad(2));
+    if (cap <= 400.0) {
+      EXPECT_LT(peak_fraction.maxCoeff(), 0.8) << "g_max " << cap;
+    }
+  }
+}
+
+// Honesty check (docs/controller.md, "What the improvement is"): once adapted, the tuned law acts
+// like a PD with K' = (K/m + g_max)·m; that PD reaches the same errors after the lead-in.
+TEST(ClosedLoop, AdaptedLawMatchesHighGainPd) {
+  const DiggingCycleConfig cycle = one_cycle();
+  const DiggingTrajectory trajectory(cycle, cycle.waypoints_rad.back());
+  const double duration_s = trajectory.total_time_s() + 1.0;
+  const double settle_s = trajectory.lead_in_time_s();
+  const RobustAdaptiveConfig config = RobustAdaptiveConfig::tuned();
+  PdConfig high_gain = PdConfig::matching(config);
+  high_gain.gain_K = config.gain_K + config.max_robust_gain_1_s * config.inertia_scale_kg_m2;
+  PdLaw pd(high_gain);
+  RobustAdaptiveLaw adaptive(config);
+  const auto p = test::run_closed_loop(pd, trajectory, duration_s, settle_s);
+  const auto a = test::run_closed_loop(adaptive, trajectory, duration_s, settle_s);
+  std::printf(
+      "pd K'=(K/m+g_max)m: max|e| after lead-in %.3g %.3g %.3g rad, whole run %.3g %.3g %.3g\n",
+      p.max_abs_error_after_rad(0), p.max_abs_error_after_rad(1), p.max_abs_error_after_rad(2),
+      p.max_abs_error_rad(0), p.max_abs_error_rad(1), p.max_abs_error_rad(2));
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(a.max_abs_error_after_rad(i), p.max_abs_error_after_rad(i),
+                0.2 * p.max_abs_error_after_rad(i))
+        << "joint " << i;
+  }
+}
+
 }  // namespace
 }  // namespace exc::fw

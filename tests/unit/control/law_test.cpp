@@ -7,6 +7,7 @@
 #include <limits>
 #include <random>
 
+#include "exc/fw/control_laws.hpp"
 #include "exc/fw/kinematics.hpp"
 #include "exc/fw/pd.hpp"
 #include "exc/fw/robust_adaptive.hpp"
@@ -351,6 +352,18 @@ TEST(Kinematics, ForwardKinematicsOfSimplePoses) {
   const PlanarPoint pin = bucket_pin_position(Vec3(half_pi, -half_pi, -half_pi));
   EXPECT_NEAR(pin.x_m, 2.59, 1e-12);
   EXPECT_NEAR(pin.y_m, 5.16, 1e-12);
+}
+
+TEST(MakeControlLaw, ByName) {
+  for (std::string_view name : kControlLawNames) {
+    const auto law = make_control_law(name);
+    ASSERT_NE(law, nullptr) << name;
+    EXPECT_EQ(std::string_view(law->name()), name);
+  }
+  EXPECT_EQ(make_control_law("pid"), nullptr);
+  RobustAdaptiveConfig bad = RobustAdaptiveConfig::tuned();
+  bad.epsilon[0] = -1.0;
+  EXPECT_EQ(make_control_law("adaptive", bad), nullptr);
 }
 
 }  // namespace

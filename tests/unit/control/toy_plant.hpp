@@ -24,7 +24,8 @@ struct ToyPlantConfig {
 struct ClosedLoopResult {
   Vec3 max_abs_error_rad = Vec3::Zero();        // whole run
   Vec3 max_abs_error_after_rad = Vec3::Zero();  // from settle_time_s on
-  Vec3 max_abs_torque_Nm = Vec3::Zero();
+  Vec3 max_abs_torque_Nm = Vec3::Zero();        // whole run
+  Vec3 max_abs_torque_after_Nm = Vec3::Zero();  // from settle_time_s on
   bool finite = true;
 };
 
@@ -54,6 +55,7 @@ inline ClosedLoopResult run_closed_loop(ControlLaw& law, const DiggingTrajectory
     result.max_abs_error_rad = result.max_abs_error_rad.cwiseMax(error.cwiseAbs());
     if (t_s >= settle_time_s) {
       result.max_abs_error_after_rad = result.max_abs_error_after_rad.cwiseMax(error.cwiseAbs());
+      result.max_abs_torque_after_Nm = result.max_abs_torque_after_Nm.cwiseMax(torque.cwiseAbs());
     }
     result.max_abs_torque_Nm = result.max_abs_torque_Nm.cwiseMax(torque.cwiseAbs());
     const Vec3 load = plant.constant_load_Nm +
