@@ -128,12 +128,13 @@ TEST_P(EveryParameterSet, EnergyIsConservedWithoutFrictionSoilStopsAndInput) {
   soil.enabled = false;
   PlantOptions options;
   options.end_stops_enabled = false;
+  options.max_substep_s = 5e-4;  // 2 RK4 substeps per 1 ms step keeps the test fast in -O0 builds
   ArmPlant plant(p, soil, options);
   plant.set_state(ArmState{Vec3{0.4, -1.2, -0.8}, Vec3{0.3, -0.5, 0.8}});
   const double e0 = plant.total_energy();
   double max_kinetic = 0.0;
   double max_drift = 0.0;
-  for (int i = 0; i < 10000; ++i) {  // 10 s, 1 ms steps of 10 RK4 substeps
+  for (int i = 0; i < 10000; ++i) {  // 10 s in 1 ms steps
     ASSERT_TRUE(plant.step(Vec3::Zero(), 1e-3));
     max_drift = std::max(max_drift, std::abs(plant.total_energy() - e0));
     max_kinetic = std::max(max_kinetic, plant.model().kinetic_energy(plant.state().position_rad,
