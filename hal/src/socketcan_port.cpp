@@ -10,6 +10,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <cerrno>
 #include <cstring>
 #include <ctime>
@@ -27,8 +28,10 @@ constexpr int kMaxWaitRounds = 64;
 // A read that returns a non-data message (bad size, filtered error frame) is skipped; bound it.
 constexpr int kMaxSkippedPerReceive = 64;
 
+// Thread-safe strerror (GNU strerror_r returns the message, possibly not in `buffer`).
 std::string errno_text(int error_number) {
-  return std::strerror(error_number);
+  std::array<char, 128> buffer{};
+  return ::strerror_r(error_number, buffer.data(), buffer.size());
 }
 
 std::int64_t realtime_now_ns() noexcept {

@@ -9,6 +9,7 @@
 #include <cerrno>
 #include <cstring>
 #include <ctime>
+#include <string>
 #include <utility>
 
 namespace exc::hal {
@@ -18,6 +19,12 @@ namespace {
 constexpr std::int64_t kNanosecondsPerSecond = 1'000'000'000;
 constexpr int kMaxWaitRounds = 64;
 constexpr int kMaxDatagramsPerReceive = 64;
+
+// Thread-safe strerror (GNU strerror_r returns the message, possibly not in `buffer`).
+std::string errno_text(int error_number) {
+  std::array<char, 128> buffer{};
+  return ::strerror_r(error_number, buffer.data(), buffer.size());
+}
 
 std::int64_t realtime_now_ns() noexcept {
   timespec ts{};
@@ -84,13 +91,13 @@ UdpTunnelPort::OpenResult UdpTunnelPort::open(const UdpTunnelConfig& config, con
   }
   const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (fd < 0) {
-    result.error = std::string("udp: socket(AF_INET, SOCK_DGRAM) failed: ") + std::strerror(errno);
+    result.error = std::string("udp: socket(AF_INET, SOCK_DGRAM) failed: ") + errno_text(errno);
     return result;
   }
   const int enable = 1;
   if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &enable, sizeof(enable)) != 0 ||
       ::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &enable, sizeof(enable)) != 0) {
-    result.error = std::string("udp: setsockopt failed: ") + std::strerror(errno);
+    result.error = std::string("udp: setsockopt failed: ") + errno_text(errno);
     ::close(fd);
     return result;
   }
@@ -100,7 +107,7 @@ UdpTunnelPort::OpenResult UdpTunnelPort::open(const UdpTunnelConfig& config, con
   local.sin_addr.s_addr = local_be;
   if (::bind(fd, reinterpret_cast<const sockaddr*>(&local), sizeof(local)) != 0) {
     result.error = "udp: bind " + config.local_address + ":" + std::to_string(config.local_port) +
-                   " failed: " + std::strerror(errno);
+                   " failed: " + errno_text(errno);
     ::close(fd);
     return result;
   }

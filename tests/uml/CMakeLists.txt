@@ -1,14 +1,13 @@
 # uml tier: SocketCAN on real vcan0 inside user-mode Linux (tests/uml/uml-run.sh).
 # The test binaries are built everywhere but run only through uml-run.sh, never directly on the
 # host (whose kernel has no CAN).
-add_executable(hal_bindings_uml_tests bindings_uml_test.cpp)
+# bindings_device_exchange_uml_test.cpp runs the device-level exchange shared by all bindings
+# (tests/unit/hal/device_exchange.hpp).
+add_executable(hal_bindings_uml_tests bindings_uml_test.cpp bindings_device_exchange_uml_test.cpp)
 exc_target_defaults(hal_bindings_uml_tests)
-target_link_libraries(hal_bindings_uml_tests PRIVATE exc::hal GTest::gtest GTest::gtest_main)
-# The device-level exchange shared by all bindings (tests/unit/hal/device_exchange.hpp).
-if(EXISTS ${PROJECT_SOURCE_DIR}/tests/unit/hal/device_exchange.hpp)
-  target_sources(hal_bindings_uml_tests PRIVATE bindings_device_exchange_uml_test.cpp)
-  target_include_directories(hal_bindings_uml_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/hal)
-endif()
+target_link_libraries(hal_bindings_uml_tests PRIVATE exc::hal exc::test_support GTest::gtest
+                                                     GTest::gtest_main)
+target_include_directories(hal_bindings_uml_tests PRIVATE ${PROJECT_SOURCE_DIR}/tests/unit/hal)
 
 add_test(NAME uml.hal_bindings
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/uml-run.sh -t 60 $<TARGET_FILE:hal_bindings_uml_tests>)

@@ -25,6 +25,7 @@
 #include "exc/hal/can_port_factory.hpp"
 #include "exc/hal/clock.hpp"
 #include "exc/hal/socketcan_port.hpp"
+#include "exc/test/allocation_counter.hpp"
 
 namespace exc::hal {
 namespace {
@@ -373,6 +374,35 @@ TEST(SocketCanUml, ReceiveQueueOverflowIsCounted) {
   EXPECT_LE(delivered + overruns, static_cast<std::uint64_t>(kFrames + 1))
       << "delivered " << delivered << " overruns " << overruns;
   EXPECT_EQ(port->counters().frames_received, delivered);
+}
+
+TEST(SocketCanUml, SendAndReceiveDoNotAllocate) {
+  MonotonicClock clock;
+  auto left = open_vcan(clock);
+  auto right = open_vcan(clock);
+  ASSERT_TRUE(left && right);
+  CanFrame frame;
+  frame.id = 0x181;
+  frame.dlc = 8;
+  CanFrame got;
+  int received = 0;
+  {
+    exc::test::AllocationGuard guard;
+    for (int i = 0; i < 500; ++i) {
+      frame.data[0] = static_cast<std::uint8_t>(i);
+      if (left->send(frame) != SendStatus::Ok) {
+        break;
+      }
+      if (right->receive(got, clock.now_ns() + 5 * kSecondNs) == ReceiveStatus::Frame &&
+          got.data[0] == frame.data[0]) {
+        ++received;
+      }
+      (void)right->counters();
+      (void)right->bus_state();
+    }
+    EXPECT_EQ(guard.allocations(), 0U);
+  }
+  EXPECT_EQ(received, 500);
 }
 
 // Last: takes vcan0 down and up again.

@@ -29,9 +29,6 @@ endif()
 # --- bindings ---
 exc_add_gtest(NAME hal_bindings_tests
   SOURCES bindings_udp_test.cpp bindings_factory_test.cpp bindings_socketcan_test.cpp
-  LIBS exc::hal
+          bindings_device_exchange_test.cpp bindings_realtime_test.cpp
+  LIBS exc::hal exc::test_support
   LABELS unit)
-# The device-level exchange shared by all bindings, over two UdpTunnelPorts.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/device_exchange.hpp)
-  target_sources(hal_bindings_tests PRIVATE bindings_device_exchange_test.cpp)
-endif()
