@@ -64,9 +64,10 @@ struct TrajectorySample {
   DiggingPhase phase = DiggingPhase::Hold;
 };
 
-/// The digging-cycle reference. Construction (not real-time) takes the arm's measured pose; the
-/// lead-in segment goes from there to the cycle's start. t = 0 is the start of the lead-in.
-/// Real-time contract (sample, restart): noexcept, no allocation, O(1) (bounded 7-step search).
+/// The digging-cycle reference. Construction (not real-time) takes a config that passed validate()
+/// and the arm's measured pose; the lead-in segment goes from there to the cycle's start. t = 0 is
+/// the start of the lead-in. Real-time contract (sample, restart): noexcept, no allocation, O(1)
+/// (bounded 7-step search).
 class DiggingTrajectory {
  public:
   DiggingTrajectory(const DiggingCycleConfig& config, const Vec3& start_position_rad) noexcept;
