@@ -7,22 +7,26 @@
 #include <toml++/toml.h>
 
 #include "exc/sim/arm_parameters.hpp"
+#include "exc/sim/soil_model.hpp"
 
 namespace exc::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-struct Field {
+template <typename P>
+struct FieldOf {
   std::string_view section;  // "" = top level
   std::string_view key;
   int index;  // -1: scalar; 0..2: element of a 3-array
-  double& (*ref)(ArmParameters&);
+  double& (*ref)(P&);
   double low;
   double high;
   bool low_open;  // low excluded
   std::string_view unit;
 };
+using Field = FieldOf<ArmParameters>;
+using SoilField = FieldOf<SoilParameters>;
 
 #define EXC_LINK_FIELDS(link)                                                                   \
   Field{#link, "mass_kg", -1,   [](ArmParameters& p) -> double& { return p.link.mass_kg; },                            \
@@ -84,10 +88,34 @@ const std::array kFields{
           "rad"},
 };
 
+#define EXC_SOIL_FIELD(member, low, high, open, unit)                                            \
+  SoilField {                                                                                    \
+    "soil", #member, -1, [](SoilParameters& p) -> double& { return p.member; }, low, high, open, \
+        unit                                                                                     \
+  }
+
+const std::array kSoilFields{
+    EXC_SOIL_FIELD(ground_y_m, -20.0, 20.0, false, "m"),
+    EXC_SOIL_FIELD(bucket_width_m, 0.0, 5.0, true, "m"),
+    EXC_SOIL_FIELD(density_kg_m3, 0.0, 3000.0, false, "kg/m^3"),
+    EXC_SOIL_FIELD(cohesion_Pa, 0.0, 1.0e6, false, "Pa"),
+    EXC_SOIL_FIELD(surcharge_Pa, 0.0, 1.0e6, false, "Pa"),
+    EXC_SOIL_FIELD(n_gamma, 0.0, 100.0, false, ""),
+    EXC_SOIL_FIELD(n_cohesion, 0.0, 100.0, false, ""),
+    EXC_SOIL_FIELD(n_surcharge, 0.0, 100.0, false, ""),
+    EXC_SOIL_FIELD(normal_ratio, 0.0, 2.0, false, ""),
+    EXC_SOIL_FIELD(velocity_regularisation_m_s, 0.0, 1.0, true, "m/s"),
+    EXC_SOIL_FIELD(depth_ramp_m, 0.0, 0.5, false, "m"),
+    EXC_SOIL_FIELD(scale, 0.0, 100.0, false, ""),
+    EXC_SOIL_FIELD(gravity_m_s2, 0.0, 20.0, false, "m/s^2"),
+};
+
+#undef EXC_SOIL_FIELD
 #undef EXC_LINK_FIELDS
 #undef EXC_VEC_FIELD
 
-std::string field_name(const Field& f) {
+template <typename P>
+std::string field_name(const FieldOf<P>& f) {
   std::string name;
   if (!f.section.empty()) {
     name.append(f.section).append(".");
@@ -105,16 +133,111 @@ std::string number(double value) {
   return buffer.data();
 }
 
-std::string range_text(const Field& f) {
+template <typename P>
+std::string range_text(const FieldOf<P>& f) {
   return std::string(f.low_open ? "(" : "[") + number(f.low) + ", " + number(f.high) + "] " +
          std::string(f.unit);
 }
 
-bool in_range(const Field& f, double value) {
+template <typename P>
+bool in_range(const FieldOf<P>& f, double value) {
   if (!std::isfinite(value) || value > f.high) {
     return false;
   }
   return f.low_open ? value > f.low : value >= f.low;
+}
+
+// Reads every field of `fields` from `table`; returns an error message or "".
+template <typename P, std::size_t N>
+std::string read_fields(const toml::table& table, const std::array<FieldOf<P>, N>& fields, P& out,
+                        const std::string& source) {
+  for (const FieldOf<P>& f : fields) {
+    const toml::node* node = nullptr;
+    if (f.section.empty()) {
+      node = table.get(f.key);
+    } else if (const toml::table* section = table[f.section].as_table()) {
+      node = section->get(f.key);
+    }
+    if (node != nullptr && f.index >= 0) {
+      const toml::array* array = node->as_array();
+      if (array == nullptr || array->size() != 3) {
+        return source + ": field '" + std::string(f.section) + "." + std::string(f.key) +
+               "' must be an array of 3 numbers (boom, stick, bucket), each in " + range_text(f);
+      }
+      node = array->get(static_cast<std::size_t>(f.index));
+    }
+    const std::optional<double> value =
+        node != nullptr ? node->value<double>() : std::optional<double>{};
+    if (!value) {
+      return source + ": field '" + field_name(f) +
+             (node == nullptr ? "' is missing" : "' is not a number") + "; allowed " +
+             range_text(f);
+    }
+    f.ref(out) = *value;
+  }
+  return {};
+}
+
+// Unknown keys are errors: a typo must not silently fall back to a default.
+template <typename P, std::size_t N>
+std::string reject_unknown(const toml::table& table, const std::array<FieldOf<P>, N>& fields,
+                           std::string_view extra_key, const std::string& source) {
+  const auto known = [&](std::string_view section, std::string_view key) {
+    if (section == "soil" && key == extra_key) {
+      return true;
+    }
+    for (const FieldOf<P>& f : fields) {
+      if (section.empty() ? (f.section.empty() ? f.key == key : f.section == key)
+                          : (f.section == section && f.key == key)) {
+        return true;
+      }
+    }
+    return false;
+  };
+  for (const auto& [key, node] : table) {
+    const std::string_view k = key.str();
+    if (!known("", k)) {
+      return source + ": unknown field '" + std::string(k) + "'";
+    }
+    if (const toml::table* section = node.as_table()) {
+      for (const auto& [inner, unused] : *section) {
+        static_cast<void>(unused);
+        if (!known(k, inner.str())) {
+          return source + ": unknown field '" + std::string(k) + "." + std::string(inner.str()) +
+                 "'";
+        }
+      }
+    }
+  }
+  return {};
+}
+
+std::optional<std::string> read_text(const std::string& path, std::string& text) {
+  std::FILE* file = std::fopen(path.c_str(), "rb");
+  if (file == nullptr) {
+    return path + ": cannot open the parameter file";
+  }
+  std::array<char, 4096> buffer{};
+  std::size_t count = 0;
+  while ((count = std::fread(buffer.data(), 1, buffer.size(), file)) > 0) {
+    text.append(buffer.data(), count);
+    if (text.size() > 1U << 20U) {
+      std::fclose(file);
+      return path + ": parameter file larger than 1 MiB";
+    }
+  }
+  std::fclose(file);
+  return std::nullopt;
+}
+
+std::optional<toml::table> parse_toml(std::string_view text, const std::string& source,
+                                      std::string& error) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    error = source + ": TOML syntax error: " + std::string(e.description());
+    return std::nullopt;
+  }
 }
 
 }  // namespace
@@ -143,98 +266,84 @@ std::string validate(const ArmParameters& parameters) {
 ArmParametersResult parse_arm_parameters(std::string_view toml_text, std::string_view source_name) {
   ArmParametersResult result;
   const std::string source(source_name);
-  toml::table table;
-  try {
-    table = toml::parse(toml_text, source);
-  } catch (const toml::parse_error& error) {
-    result.error = source + ": TOML syntax error: " + std::string(error.description());
+  const std::optional<toml::table> table = parse_toml(toml_text, source, result.error);
+  if (!table) {
     return result;
   }
-
   ArmParameters parameters;
-  for (const Field& f : kFields) {
-    const toml::node* node = nullptr;
-    if (f.section.empty()) {
-      node = table.get(f.key);
-    } else if (const toml::table* section = table[f.section].as_table()) {
-      node = section->get(f.key);
-    }
-    if (node != nullptr && f.index >= 0) {
-      const toml::array* array = node->as_array();
-      node = (array != nullptr && array->size() == 3)
-                 ? array->get(static_cast<std::size_t>(f.index))
-                 : nullptr;
-      if (array == nullptr || array->size() != 3) {
-        result.error = source + ": field '" + std::string(f.section) + "." + std::string(f.key) +
-                       "' must be an array of 3 numbers (boom, stick, bucket), each in " +
-                       range_text(f);
-        return result;
-      }
-    }
-    const std::optional<double> value =
-        node != nullptr ? node->value<double>() : std::optional<double>{};
-    if (!value) {
-      result.error = source + ": field '" + field_name(f) +
-                     (node == nullptr ? "' is missing" : "' is not a number") + "; allowed " +
-                     range_text(f);
-      return result;
-    }
-    f.ref(parameters) = *value;
+  result.error = read_fields(*table, kFields, parameters, source);
+  if (result.error.empty()) {
+    result.error = reject_unknown(*table, kFields, {}, source);
   }
-
-  // Unknown keys are errors: a typo must not silently fall back to a default.
-  for (const auto& [key, node] : table) {
-    const std::string_view k = key.str();
-    bool known = false;
-    for (const Field& f : kFields) {
-      known = known || (f.section.empty() ? f.key == k : f.section == k);
-    }
-    if (!known) {
-      result.error = source + ": unknown field '" + std::string(k) + "'";
-      return result;
-    }
-    if (const toml::table* section = node.as_table()) {
-      for (const auto& [inner, unused] : *section) {
-        static_cast<void>(unused);
-        bool inner_known = false;
-        for (const Field& f : kFields) {
-          inner_known = inner_known || (f.section == k && f.key == inner.str());
-        }
-        if (!inner_known) {
-          result.error =
-              source + ": unknown field '" + std::string(k) + "." + std::string(inner.str()) + "'";
-          return result;
-        }
-      }
+  if (result.error.empty()) {
+    const std::string problem = validate(parameters);
+    if (!problem.empty()) {
+      result.error = source + ": " + problem;
     }
   }
-
-  std::string problem = validate(parameters);
-  if (!problem.empty()) {
-    result.error = source + ": " + problem;
-    return result;
+  if (result.error.empty()) {
+    result.parameters = parameters;
   }
-  result.parameters = parameters;
   return result;
 }
 
 ArmParametersResult load_arm_parameters(const std::string& path) {
-  std::FILE* file = std::fopen(path.c_str(), "rb");
-  if (file == nullptr) {
-    return ArmParametersResult{std::nullopt, path + ": cannot open the parameter file"};
-  }
   std::string text;
-  std::array<char, 4096> buffer{};
-  std::size_t count = 0;
-  while ((count = std::fread(buffer.data(), 1, buffer.size(), file)) > 0) {
-    text.append(buffer.data(), count);
-    if (text.size() > 1U << 20U) {
-      std::fclose(file);
-      return ArmParametersResult{std::nullopt, path + ": parameter file larger than 1 MiB"};
+  if (std::optional<std::string> error = read_text(path, text)) {
+    return ArmParametersResult{std::nullopt, *error};
+  }
+  return parse_arm_parameters(text, path);
+}
+
+std::string validate(const SoilParameters& parameters) {
+  SoilParameters copy = parameters;
+  for (const SoilField& f : kSoilFields) {
+    const double value = f.ref(copy);
+    if (!in_range(f, value)) {
+      return "field '" + field_name(f) + "' = " + number(value) + " is out of range; allowed " +
+             range_text(f);
     }
   }
-  std::fclose(file);
-  return parse_arm_parameters(text, path);
+  return {};
+}
+
+SoilParametersResult parse_soil_parameters(std::string_view toml_text,
+                                           std::string_view source_name) {
+  SoilParametersResult result;
+  const std::string source(source_name);
+  const std::optional<toml::table> table = parse_toml(toml_text, source, result.error);
+  if (!table) {
+    return result;
+  }
+  SoilParameters parameters;
+  const toml::value<bool>* enabled = (*table)["soil"]["enabled"].as_boolean();
+  if (enabled == nullptr) {
+    result.error = source + ": field 'soil.enabled' is missing or not a boolean (true/false)";
+    return result;
+  }
+  parameters.enabled = enabled->get();
+  result.error = read_fields(*table, kSoilFields, parameters, source);
+  if (result.error.empty()) {
+    result.error = reject_unknown(*table, kSoilFields, "enabled", source);
+  }
+  if (result.error.empty()) {
+    const std::string problem = validate(parameters);
+    if (!problem.empty()) {
+      result.error = source + ": " + problem;
+    }
+  }
+  if (result.error.empty()) {
+    result.parameters = parameters;
+  }
+  return result;
+}
+
+SoilParametersResult load_soil_parameters(const std::string& path) {
+  std::string text;
+  if (std::optional<std::string> error = read_text(path, text)) {
+    return SoilParametersResult{std::nullopt, *error};
+  }
+  return parse_soil_parameters(text, path);
 }
 
 }  // namespace exc::sim

@@ -4,6 +4,7 @@
 #include <string>
 
 #include "exc/sim/arm_parameters.hpp"
+#include "exc/sim/soil_model.hpp"
 
 namespace exc::sim {
 namespace {
@@ -159,6 +160,60 @@ TEST(ParameterFiles, WrongTypeUnknownKeyArraySizeAndSyntaxAreRejected) {
   const auto missing_file = load_arm_parameters("/nonexistent/arm.toml");
   ASSERT_FALSE(missing_file.has_value());
   EXPECT_NE(missing_file.error.find("cannot open"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace exc::sim
+
+namespace exc::sim {
+namespace {
+
+TEST(SoilFiles, ShippedFileEqualsTheDefaults) {
+  const SoilParametersResult r = load_soil_parameters(params_file("soil-medium"));
+  ASSERT_TRUE(r.has_value()) << r.error;
+  const SoilParameters d;
+  const SoilParameters& s = r.value();
+  EXPECT_EQ(s.enabled, d.enabled);
+  EXPECT_EQ(s.ground_y_m, d.ground_y_m);
+  EXPECT_EQ(s.bucket_width_m, d.bucket_width_m);
+  EXPECT_EQ(s.density_kg_m3, d.density_kg_m3);
+  EXPECT_EQ(s.cohesion_Pa, d.cohesion_Pa);
+  EXPECT_EQ(s.surcharge_Pa, d.surcharge_Pa);
+  EXPECT_EQ(s.n_gamma, d.n_gamma);
+  EXPECT_EQ(s.n_cohesion, d.n_cohesion);
+  EXPECT_EQ(s.n_surcharge, d.n_surcharge);
+  EXPECT_EQ(s.normal_ratio, d.normal_ratio);
+  EXPECT_EQ(s.velocity_regularisation_m_s, d.velocity_regularisation_m_s);
+  EXPECT_EQ(s.depth_ramp_m, d.depth_ramp_m);
+  EXPECT_EQ(s.scale, d.scale);
+  EXPECT_EQ(s.gravity_m_s2, d.gravity_m_s2);
+  EXPECT_EQ(validate(d), "");
+}
+
+TEST(SoilFiles, BadFieldsAreNamed) {
+  const std::string good =
+      "[soil]\nenabled = false\nground_y_m = -1.8\nbucket_width_m = 1.2\ndensity_kg_m3 = 1800\n"
+      "cohesion_Pa = 1e4\nsurcharge_Pa = 2e3\nn_gamma = 4\nn_cohesion = 4.5\nn_surcharge = 4\n"
+      "normal_ratio = 0.3\nvelocity_regularisation_m_s = 0.05\ndepth_ramp_m = 0.02\nscale = 0.5\n"
+      "gravity_m_s2 = 9.81\n";
+  const auto ok = parse_soil_parameters(good, "soil.toml");
+  ASSERT_TRUE(ok.has_value()) << ok.error;
+  EXPECT_FALSE(ok.value().enabled);
+  EXPECT_EQ(ok.value().scale, 0.5);
+  auto r = parse_soil_parameters(replace(good, "scale = 0.5", "scale = -1"), "soil.toml");
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error.find("soil.scale"), std::string::npos) << r.error;
+  EXPECT_NE(r.error.find("[0, 100]"), std::string::npos) << r.error;
+  r = parse_soil_parameters(replace(good, "velocity_regularisation_m_s = 0.05", "x = 1"));
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error.find("soil.velocity_regularisation_m_s' is missing"), std::string::npos)
+      << r.error;
+  r = parse_soil_parameters(replace(good, "enabled = false", "enabled = 1"));
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error.find("soil.enabled"), std::string::npos) << r.error;
+  r = parse_soil_parameters(good + "colour = 3\n");
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error.find("unknown field 'soil.colour'"), std::string::npos) << r.error;
 }
 
 }  // namespace

@@ -7,6 +7,10 @@
 // part, regularised so it is Lipschitz at zero speed) and has an upward normal part
 // normal_ratio · F; it ramps in smoothly over the first depth_ramp_m. Mapped to the joints by
 // τ = Jᵀ F. Values and their sources: docs/model.md. All methods real-time.
+#include <optional>
+#include <string>
+#include <string_view>
+
 #include "exc/sim/arm_model.hpp"
 #include "exc/sim/types.hpp"
 
@@ -28,6 +32,25 @@ struct SoilParameters {
   double scale = 1.0;          ///< overall multiplier
   double gravity_m_s2 = 9.81;
 };
+
+/// Checks every field against its range; "" when valid, else a message naming field and range.
+std::string validate(const SoilParameters& parameters);
+
+/// Result of loading a soil file: parameters or an error naming the field and allowed range.
+struct SoilParametersResult {
+  std::optional<SoilParameters> parameters;
+  std::string error;
+
+  [[nodiscard]] bool has_value() const noexcept { return parameters.has_value(); }
+  explicit operator bool() const noexcept { return has_value(); }
+  [[nodiscard]] const SoilParameters& value() const { return parameters.value(); }
+};
+
+/// Loads a TOML soil file with one [soil] table holding every SoilParameters field (layout:
+/// sim/params/soil-medium.toml, which equals the defaults). Not real-time.
+SoilParametersResult load_soil_parameters(const std::string& path);
+SoilParametersResult parse_soil_parameters(std::string_view toml_text,
+                                           std::string_view source_name = "<string>");
 
 /// Soil force on the bucket tip, for plotting and logging.
 struct SoilForce {
