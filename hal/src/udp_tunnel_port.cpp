@@ -32,6 +32,34 @@ std::int64_t realtime_now_ns() noexcept {
   return static_cast<std::int64_t>(ts.tv_sec) * kNanosecondsPerSecond + ts.tv_nsec;
 }
 
+// Converts a kernel CLOCK_REALTIME stamp to `clock`: the age of the stamp (realtime now minus
+// stamp) subtracted from clock.now_ns(). The realtime read is bracketed by two reads of `clock`
+// and the midpoint used, retried (bounded) when a preemption widened the bracket. A stamp "in the
+// future" (realtime stepped back) counts as age 0.
+std::int64_t kernel_stamp_to_clock(std::int64_t kernel_realtime_ns, const Clock& clock) noexcept {
+  constexpr std::int64_t kTightBracketNs = 20'000;
+  constexpr int kAttempts = 3;
+  std::int64_t best_width_ns = 0;
+  std::int64_t best_clock_ns = 0;
+  std::int64_t best_realtime_ns = 0;
+  for (int attempt = 0; attempt < kAttempts; ++attempt) {
+    const std::int64_t before_ns = clock.now_ns();
+    const std::int64_t realtime_ns = realtime_now_ns();
+    const std::int64_t after_ns = clock.now_ns();
+    const std::int64_t width_ns = after_ns - before_ns;
+    if (attempt == 0 || width_ns < best_width_ns) {
+      best_width_ns = width_ns;
+      best_clock_ns = before_ns + width_ns / 2;
+      best_realtime_ns = realtime_ns;
+    }
+    if (width_ns <= kTightBracketNs) {
+      break;
+    }
+  }
+  const std::int64_t age_ns = best_realtime_ns - kernel_realtime_ns;
+  return age_ns > 0 ? best_clock_ns - age_ns : best_clock_ns;
+}
+
 bool wait_readable(int fd, const Clock& clock, std::int64_t deadline_ns) noexcept {
   const std::int64_t remaining_ns = deadline_ns - clock.now_ns();
   if (remaining_ns <= 0) {
@@ -355,13 +383,9 @@ UdpTunnelPort::ReadResult UdpTunnelPort::read_datagram() noexcept {
     ++counters_.receive_errors;
     return ReadResult::Rejected;
   }
-  std::int64_t timestamp_ns = clock_->now_ns();
-  if (kernel_realtime_ns != 0) {
-    const std::int64_t age_ns = realtime_now_ns() - kernel_realtime_ns;
-    if (age_ns > 0) {
-      timestamp_ns -= age_ns;
-    }
-  }
+  const std::int64_t timestamp_ns = kernel_realtime_ns != 0
+                                        ? kernel_stamp_to_clock(kernel_realtime_ns, *clock_)
+                                        : clock_->now_ns();
   const std::span<const std::uint8_t> datagram(buffer_.data(), static_cast<std::size_t>(got));
   return accept_datagram(datagram, timestamp_ns) ? ReadResult::Datagram : ReadResult::Rejected;
 }

@@ -12,3 +12,7 @@ target_include_directories(hal_bindings_uml_tests PRIVATE ${PROJECT_SOURCE_DIR}/
 add_test(NAME uml.hal_bindings
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/uml-run.sh -t 60 $<TARGET_FILE:hal_bindings_uml_tests>)
 set_tests_properties(uml.hal_bindings PROPERTIES LABELS uml TIMEOUT 120)
+
+# The harness itself: exit status, timeout, -e, -n, missing kernel.
+add_test(NAME uml.uml_run_selftest COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/uml_run_selftest.sh)
+set_tests_properties(uml.uml_run_selftest PROPERTIES LABELS uml TIMEOUT 180)

@@ -104,7 +104,8 @@ fail() { echo "uml-init: \$*" > "\$run_dir/harness-error"; halt -f; }
 mount -t proc proc /proc
 mount -t sysfs sys /sys
 mount -t devtmpfs dev /dev 2>/dev/null
-M='$module_dir'
+M=/usr/lib/uml/modules/\$(uname -r)/kernel
+[ -d "\$M" ] || M='$module_dir'
 insmod \$M/net/can/can.ko || fail "insmod can"
 insmod \$M/net/can/can-raw.ko || fail "insmod can-raw"
 insmod \$M/drivers/net/can/dev/can-dev.ko || fail "insmod can-dev"

@@ -401,6 +401,17 @@ TEST_F(UdpTunnelTest, FiltersDropOtherIdsButNotErrorFrames) {
   EXPECT_FALSE(port_->set_filters(out_of_range));
 }
 
+TEST_F(UdpTunnelTest, TimestampIsKernelArrivalTimeNotReadTime) {
+  const std::int64_t sent_ns = clock_.now_ns();
+  inject(datagram(0, {wire_frame(0x5, {})}));
+  clock_.sleep_until(sent_ns + kSecondNs / 4);
+  const std::int64_t read_ns = clock_.now_ns();
+  CanFrame frame;
+  ASSERT_EQ(receive(frame), ReceiveStatus::Frame);
+  EXPECT_GE(frame.timestamp_ns, sent_ns);
+  EXPECT_LT(frame.timestamp_ns, read_ns);
+}
+
 TEST_F(UdpTunnelTest, ReceiveHonoursTheDeadline) {
   CanFrame frame;
   const std::int64_t deadline_ns = clock_.now_ns() + kSecondNs / 50;

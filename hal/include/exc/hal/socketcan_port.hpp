@@ -17,7 +17,8 @@ namespace exc::hal {
 /// - Non-blocking socket; receive() waits with ppoll() up to the absolute deadline of the clock
 ///   it was opened with (wall time passes while it waits, so give it a real clock).
 /// - Every received frame carries the kernel receive timestamp (SO_TIMESTAMPNS), converted from
-///   CLOCK_REALTIME to the binding's clock: timestamp = clock.now_ns() - (realtime_now - kernel).
+///   CLOCK_REALTIME to the binding's clock: timestamp = clock.now_ns() - (realtime_now - kernel),
+///   the two clocks read back to back (bracketed, bounded retries).
 /// - Error frames are enabled (CAN_RAW_ERR_FILTER = CAN_ERR_MASK), decoded into bus_state() and
 ///   the counters, and delivered by receive() with CanFrame::kFlagError set (id = error class
 ///   bits of can_id, data = the kernel's error data, see <linux/can/error.h>).

@@ -47,7 +47,8 @@ struct UdpTunnelCounters {
 /// datagrams may carry any number of frames (up to kMaxFramesPerDatagram). Datagrams are a trust
 /// boundary: every field is validated, and a malformed datagram is counted and dropped whole.
 /// Loss and reordering are detected from the 8-bit sequence number (counted, frames of late
-/// datagrams are still delivered).
+/// datagrams are still delivered). Frames carry the kernel receive timestamp of their datagram
+/// (SO_TIMESTAMPNS) converted to the binding's clock, as SocketCanPort does.
 ///
 /// Real-time: send(), receive(), bus_state(), counters(), tunnel_counters() (noexcept, no heap).
 /// Configuration: open(), set_filters().
