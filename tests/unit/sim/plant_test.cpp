@@ -1,33 +1,9 @@
 #include <gtest/gtest.h>
 
-#include <atomic>
 #include <cmath>
-#include <cstdlib>
-#include <new>
 
 #include "exc/sim/arm_plant.hpp"
-
-// Counts heap allocations while armed, to show step() is allocation-free.
-namespace {
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-void* operator new(std::size_t size) {
-  if (g_counting.load()) {
-    g_allocations.fetch_add(1);
-  }
-  if (void* p = std::malloc(size == 0 ? 1 : size)) {
-    return p;
-  }
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept {
-  std::free(p);
-}
-void operator delete(void* p, std::size_t) noexcept {
-  std::free(p);
-}
+#include "exc/test/allocation_counter.hpp"
 
 namespace exc::sim {
 namespace {
@@ -35,13 +11,12 @@ namespace {
 TEST(ArmPlant, StepIsAllocationFree) {
   ArmPlant plant(parameter_set("rated-payload").value(), SoilParameters{});
   plant.set_state(ArmState{Vec3{0.3, -1.6, -0.9}, Vec3{0.1, 0.2, -0.3}});  // digging pose
-  g_allocations = 0;
-  g_counting = true;
+  const exc::test::AllocationGuard guard;
   for (int i = 0; i < 100; ++i) {
-    plant.step(Vec3{1.0e5, 2.0e4, 5.0e3}, 1e-3);
+    ASSERT_TRUE(plant.step(Vec3{1.0e5, 2.0e4, 5.0e3}, 1e-3));
   }
-  g_counting = false;
-  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(guard.allocations(), 0U);
+  EXPECT_GT(plant.soil_force().magnitude_N, 0.0);  // the soil path ran
 }
 
 TEST(ArmPlant, RejectsBadStepsAndKeepsTheState) {
