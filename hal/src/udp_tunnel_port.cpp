@@ -433,4 +433,80 @@ bool UdpTunnelPort::set_filters(std::span<const CanFilter> filters) {
   return true;
 }
 
+ParsedDatagram parse_datagram(std::span<const std::uint8_t> datagram,
+                              std::span<CanFrame> out) noexcept {
+  using Port = UdpTunnelPort;
+  ParsedDatagram result;
+  auto reject = [&result](DatagramReject reason) {
+    result.reject = reason;
+    result.frame_count = 0;
+    return result;
+  };
+  if (datagram.size() < Port::kHeaderBytes) {
+    return reject(DatagramReject::TooShort);
+  }
+  if (datagram.size() > Port::kMaxDatagramBytes) {
+    return reject(DatagramReject::Oversized);
+  }
+  if (datagram[0] != Port::kVersion) {
+    return reject(DatagramReject::Version);
+  }
+  if (datagram[1] != Port::kOpCodeData) {
+    return reject(DatagramReject::OpCode);
+  }
+  result.sequence = datagram[2];
+  const std::size_t count = (static_cast<std::size_t>(datagram[3]) << 8U) | datagram[4];
+  if (count > Port::kMaxFramesPerDatagram) {
+    return reject(DatagramReject::Count);
+  }
+  std::size_t offset = Port::kHeaderBytes;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (datagram.size() - offset < Port::kFrameHeaderBytes) {
+      return reject(DatagramReject::Truncated);
+    }
+    const std::uint32_t wire_id = read_u32_be(&datagram[offset]);
+    const std::uint8_t length = datagram[offset + 4];
+    offset += Port::kFrameHeaderBytes;
+    if ((length & Port::kCanFdLengthFlag) != 0) {
+      return reject(DatagramReject::CanFd);
+    }
+    if (length > CanFrame::kMaxDlc) {
+      return reject(DatagramReject::Length);
+    }
+    CanFrame frame{};
+    if ((wire_id & Port::kWireErrorFlag) != 0) {
+      frame.id = wire_id & CanFrame::kExtendedIdMask;
+      frame.flags = CanFrame::kFlagError;
+    } else if ((wire_id & Port::kWireExtendedFlag) != 0) {
+      frame.id = wire_id & CanFrame::kExtendedIdMask;
+      frame.flags = CanFrame::kFlagExtended;
+    } else {
+      if ((wire_id & CanFrame::kExtendedIdMask & ~CanFrame::kStandardIdMask) != 0) {
+        return reject(DatagramReject::Identifier);
+      }
+      frame.id = wire_id & CanFrame::kStandardIdMask;
+    }
+    const bool remote = (wire_id & Port::kWireRemoteFlag) != 0 && !frame.error();
+    if (remote) {
+      frame.flags = static_cast<std::uint8_t>(frame.flags | CanFrame::kFlagRemote);
+    }
+    frame.dlc = length;
+    if (!remote) {
+      if (datagram.size() - offset < length) {
+        return reject(DatagramReject::Truncated);
+      }
+      std::memcpy(frame.data.data(), &datagram[offset], length);
+      offset += length;
+    }
+    if (result.frame_count < out.size()) {
+      out[result.frame_count] = frame;
+      ++result.frame_count;
+    }
+  }
+  if (offset != datagram.size()) {
+    return reject(DatagramReject::Trailing);
+  }
+  return result;
+}
+
 }  // namespace exc::hal

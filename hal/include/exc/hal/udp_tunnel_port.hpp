@@ -119,4 +119,35 @@ class UdpTunnelPort final : public CanPort {
   std::array<std::uint8_t, kMaxDatagramBytes + 1> buffer_{};
 };
 
+/// Why parse_datagram() refused a datagram (the rejected_* counters of UdpTunnelCounters, minus
+/// wrong_source, which needs the socket).
+enum class DatagramReject : std::uint8_t {
+  None = 0,
+  TooShort,
+  Oversized,
+  Version,
+  OpCode,
+  Count,
+  Truncated,
+  Trailing,
+  CanFd,
+  Length,
+  Identifier,
+};
+
+/// Outcome of parse_datagram().
+struct ParsedDatagram {
+  DatagramReject reject = DatagramReject::None;
+  std::uint8_t sequence = 0;    ///< the header's sequence number (valid when the header is)
+  std::size_t frame_count = 0;  ///< frames decoded into `out` (0 when rejected)
+};
+
+/// Pure, socket-free validation and decoding of one cannelloni (version 2) datagram, with the same
+/// rules and the same check order as UdpTunnelPort::receive(): header, frame count, then every
+/// frame (header bytes, CAN FD flag, length, identifier, data bytes), then trailing bytes. On
+/// success the first min(count, out.size()) frames are written to `out` (timestamp 0; no filters,
+/// no sequence tracking). Real-time: noexcept, no heap. For fuzzing and tools.
+[[nodiscard]] ParsedDatagram parse_datagram(std::span<const std::uint8_t> datagram,
+                                            std::span<CanFrame> out) noexcept;
+
 }  // namespace exc::hal
