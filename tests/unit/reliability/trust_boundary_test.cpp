@@ -234,5 +234,33 @@ TEST(BusTrustLimits, SpoofedEncoderSampleWinsButTheRealOneIsCountedAsRepeated) {
   EXPECT_EQ(rig.controller.rejects()[RejectReason::RepeatedCounter], 1U);
 }
 
+TEST(BusTrustLimits, ForeignSyncMakesTheControllersDemandsStaleAtTheValves) {
+  // The valve drivers follow the latest SYNC from anyone. A foreign SYNC between the controller's
+  // SYNC and its demands makes those demands stale; the valves keep their previous command until
+  // the command timeout puts them to Hold. The controller ignores the foreign SYNC.
+  IntruderRig rig;
+  ASSERT_TRUE(rig.cycle({1000.0, 500.0, 100.0}, ValveMode::Active));
+  (void)rig.controller.send_sync();
+  (void)rig.plant.poll(rig.clock.now_ns());
+  ASSERT_TRUE(rig.controller.poll(rig.clock.now_ns()).complete);
+  const std::uint8_t foreign = next_sync_counter(next_sync_counter(rig.controller.sync_counter()));
+  rig.inject(make_frame(kSyncId, std::array<std::uint8_t, 1>{foreign}));
+  (void)rig.plant.poll(rig.clock.now_ns());
+  EXPECT_EQ(rig.plant.last_sync_counter(), foreign);
+  const std::uint64_t stale_before = rig.plant.rejects()[RejectReason::StaleCounter];
+  (void)rig.controller.send_torque_demands({2000.0, 600.0, 200.0}, ValveMode::Active);
+  (void)rig.plant.poll(rig.clock.now_ns());
+  EXPECT_EQ(rig.plant.rejects()[RejectReason::StaleCounter] - stale_before, kJointCount);
+  EXPECT_EQ(rig.plant.valve(Joint::Boom).torque_Nm, 1000.0);  // the previous demand
+  (void)rig.controller.poll(rig.clock.now_ns());
+  EXPECT_GE(rig.controller.rejects()[RejectReason::UnexpectedId], 1U);  // the foreign SYNC
+  EXPECT_GE(rig.controller.rejects()[RejectReason::StaleCounter], 1U);  // answers to it
+  rig.clock.advance(11'000'000);                                        // > 10 ms timeout
+  (void)rig.plant.poll(rig.clock.now_ns());
+  for (std::size_t i = 0; i < kJointCount; ++i) {
+    EXPECT_EQ(rig.plant.valve(static_cast<Joint>(i)).mode, ValveMode::Hold) << i;
+  }
+}
+
 }  // namespace
 }  // namespace exc::hal::reliability
