@@ -125,6 +125,33 @@ struct Rig {
 
   explicit Rig(const PlantBusConfig& config) : plant(plant_side, clock, config) {}
 
+#ifdef EXC_FUZZ_FRESH_DEMAND_AFTER_START
+  // Open finding (docs/safety.md, Trust boundary): after Stop and Start a valve re-applies its
+  // old demand. Build with -DEXC_FUZZ_FRESH_DEMAND_AFTER_START to have the fuzzer find it, or to
+  // check the fix: a valve that entered Operational is Active only after a demand accepted since.
+  std::array<NmtState, kJointCount> last_state{};
+  std::array<bool, kJointCount> needs_fresh_demand{};
+  std::array<std::int64_t, kJointCount> last_demand_ns{};
+  void check_fresh_demand() {
+    for (std::size_t i = 0; i < kJointCount; ++i) {
+      const auto joint = static_cast<Joint>(i);
+      const NmtState state = plant.valve_state(joint);
+      if (state == NmtState::Operational && last_state[i] != NmtState::Operational) {
+        needs_fresh_demand[i] = true;
+      }
+      last_state[i] = state;
+      const ValveCommand& valve = plant.valve(joint);
+      if (valve.received && valve.received_ns != last_demand_ns[i]) {
+        needs_fresh_demand[i] = false;
+        last_demand_ns[i] = valve.received_ns;
+      }
+      EXC_FUZZ_CHECK(!(valve.mode == ValveMode::Active && needs_fresh_demand[i]));
+    }
+  }
+#else
+  void check_fresh_demand() {}
+#endif
+
   void check() const {
     for (std::size_t i = 0; i < kJointCount; ++i) {
       const auto joint = static_cast<Joint>(i);
@@ -242,6 +269,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       }
     }
     rig.check();
+    rig.check_fresh_demand();
   }
   return 0;
 }
