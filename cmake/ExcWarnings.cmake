@@ -10,4 +10,7 @@ target_compile_options(exc_warnings INTERFACE
 function(exc_target_defaults target)
   target_link_libraries(${target} PRIVATE exc::warnings)
   target_compile_features(${target} PUBLIC cxx_std_20)
+  # No fused multiply-add contraction: the ECU (ARM, where GCC contracts by default) computes the
+  # same numbers as the x86-64 build, so bit-exact tests hold on both.
+  target_compile_options(${target} PRIVATE -ffp-contract=off)
 endfunction()

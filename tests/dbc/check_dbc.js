@@ -16,7 +16,8 @@ try {
 }
 const { Dbc, Can } = candied;
 
-const [dbcPath, samplesExe] = process.argv.slice(2);
+// The samples command may be prefixed by an emulator (qemu-user in cross builds).
+const [dbcPath, ...samplesCommand] = process.argv.slice(2);
 if (!dbcPath || !samplesExe) {
   console.error('usage: check_dbc.js <excavator.dbc> <dbc_samples executable>');
   process.exit(2);
@@ -26,7 +27,7 @@ const dbc = new Dbc();
 const database = dbc.load(fs.readFileSync(dbcPath, 'utf8'));
 const can = new Can();
 can.database = database;
-const samples = JSON.parse(execFileSync(samplesExe, { encoding: 'utf8', maxBuffer: 64 << 20 }));
+const samples = JSON.parse(execFileSync(samplesCommand[0], samplesCommand.slice(1), { encoding: 'utf8', maxBuffer: 64 << 20 }));
 
 const failures = [];
 const seenSignals = new Set();

@@ -19,7 +19,7 @@ find_program(EXC_NODE_EXE NAMES node nodejs)
 if(EXC_NODE_EXE)
   add_test(NAME hal.dbc_matches_codecs
     COMMAND ${EXC_NODE_EXE} ${EXC_DBC_DIR}/check_dbc.js ${PROJECT_SOURCE_DIR}/docs/can/excavator.dbc
-            $<TARGET_FILE:dbc_samples>
+            ${CMAKE_CROSSCOMPILING_EMULATOR} $<TARGET_FILE:dbc_samples>
     WORKING_DIRECTORY ${EXC_DBC_DIR})
   set_tests_properties(hal.dbc_matches_codecs PROPERTIES LABELS unit TIMEOUT 60)
 else()

@@ -349,7 +349,7 @@ TEST(Codec, RandomisedFramesAreRejectedOrDecodedConsistently) {
   for (int i = 0; i < kFrames; ++i) {
     CanFrame frame;
     const std::uint64_t r = rng();
-    frame.id = (i % 2 == 0) ? protocol_ids[r % protocol_ids.size()]
+    frame.id = (i % 2 == 0) ? protocol_ids[static_cast<std::size_t>(r % protocol_ids.size())]
                             : static_cast<std::uint32_t>(r & 0x1FFFFFFF);
     frame.dlc = static_cast<std::uint8_t>((r >> 32) % 10);  // includes invalid 9
     frame.flags = ((r >> 40) % 8 == 0) ? static_cast<std::uint8_t>((r >> 44) & 0x7) : 0;
