@@ -18,7 +18,7 @@ const { Dbc, Can } = candied;
 
 // The samples command may be prefixed by an emulator (qemu-user in cross builds).
 const [dbcPath, ...samplesCommand] = process.argv.slice(2);
-if (!dbcPath || !samplesExe) {
+if (!dbcPath || samplesCommand.length === 0) {
   console.error('usage: check_dbc.js <excavator.dbc> <dbc_samples executable>');
   process.exit(2);
 }
