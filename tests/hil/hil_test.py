@@ -1,0 +1,375 @@
+#!/usr/bin/python3
+"""Hardware-in-the-loop tests: excavator-fw and excavator-plant as two processes that talk only
+CAN, over the UDP tunnel on 127.0.0.1 (label hil) or over vcan0 inside user-mode Linux (label
+uml). Each scenario starts the programs (subprocess = posix_spawn/fork+exec), lets them run,
+injects its fault, and asserts on the JSON telemetry both programs write at exit. The bounds and
+what they measured are in docs/hil.md.
+
+Usage: hil_test.py SCENARIO --fw PATH --plant PATH [--sim PATH] [--port-base N] [--uml-run PATH]
+Scenarios: tracking, plant-killed, fw-killed, garbage, sigterm, uml
+"""
+import argparse
+import json
+import math
+import os
+import random
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+
+FAILURES = []
+
+# Supervisor thresholds for this shared 2-core VM (docs/hil.md, "Test bounds"): the VM stalls a
+# process for up to ~10 ms now and then whatever its priority (measured: firmware wake-up latency
+# max 10.5 ms, plant catch-up up to 10 steps), so the shipped 5-cycle encoder-missing bound and the
+# 10-per-second overrun-storm bound would trip without any fault in the programs. The shipped values
+# are tested in lockstep and by the supervisor's unit tests.
+ENCODER_MISSING_MAX = 25
+OVERRUN_STORM_MAX = 200
+
+
+def check(condition, message):
+    status = "ok  " if condition else "FAIL"
+    print(f"  [{status}] {message}", flush=True)
+    if not condition:
+        FAILURES.append(message)
+
+
+def load(path):
+    with open(path, encoding="utf-8") as handle:
+        return json.load(handle)
+
+
+class Pair:
+    """The two programs over the UDP tunnel: firmware on port_base, plant on port_base + 1."""
+
+    def __init__(self, args, workdir, plant_extra=(), fw_extra=()):
+        self.args = args
+        self.workdir = workdir
+        fw_port, plant_port = args.port_base, args.port_base + 1
+        self.fw_json = os.path.join(workdir, "fw.json")
+        self.plant_json = os.path.join(workdir, "plant.json")
+        self.plant_cmd = [args.plant, "--bus", f"udp:{plant_port}:{fw_port}", "--case", "2",
+                          "--telemetry", self.plant_json, *plant_extra]
+        self.fw_cmd = [args.fw, "--bus", f"udp:{fw_port}:{plant_port}", "--controller",
+                       "adaptive", "--telemetry", self.fw_json,
+                       "--encoder-missing-max", str(ENCODER_MISSING_MAX),
+                       "--overrun-storm-max", str(OVERRUN_STORM_MAX), *fw_extra]
+        self.plant = None
+        self.fw = None
+
+    def start(self):
+        print("  plant:", " ".join(self.plant_cmd), flush=True)
+        print("  fw:   ", " ".join(self.fw_cmd), flush=True)
+        self.plant_log = open(os.path.join(self.workdir, "plant.err"), "w", encoding="utf-8")
+        self.fw_log = open(os.path.join(self.workdir, "fw.err"), "w", encoding="utf-8")
+        self.plant = subprocess.Popen(self.plant_cmd, stdout=self.plant_log, stderr=subprocess.STDOUT)
+        time.sleep(0.2)  # the plant's port is bound before the firmware sends its first SYNC
+        self.fw = subprocess.Popen(self.fw_cmd, stdout=self.fw_log, stderr=subprocess.STDOUT)
+        self.fw_start = time.monotonic()
+
+    def wait(self, process, timeout_s):
+        try:
+            return process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            process.kill()
+            process.wait()
+            return None
+
+    def stop_all(self):
+        for process in (self.fw, self.plant):
+            if process is not None and process.poll() is None:
+                process.send_signal(signal.SIGTERM)
+        for process in (self.fw, self.plant):
+            if process is not None:
+                self.wait(process, 10)
+        for name in ("fw.err", "plant.err"):
+            with open(os.path.join(self.workdir, name), encoding="utf-8") as handle:
+                text = handle.read().strip()
+            print(f"  --- {name} ---\n" + "\n".join("    " + l for l in text.splitlines()[-12:]))
+
+
+def print_summary(fw):
+    print(f"  firmware: {fw['cycles']} cycles, overruns {fw['overruns']}, incomplete "
+          f"{fw['executive']['incomplete_cycles']}, wake p99 <= {fw['wake_latency']['p99']} us, "
+          f"max {fw['wake_latency']['max']:.0f} us, sensor-to-actuator p99 <= "
+          f"{fw['sensor_to_actuator']['p99']} us, state {fw['supervisor']['final_state']}, "
+          f"faults {fw['supervisor']['faults_seen']}, rt {fw['realtime']['fifo']}")
+
+
+# --------------------------------------------------------------------------------------------
+def scenario_tracking(args, workdir):
+    """Paper case 2, adaptive law, 2 digging cycles at 1 kHz; compared with excavator-sim."""
+    cycles = 2
+    sim_out = os.path.join(workdir, "lockstep")
+    subprocess.run([args.sim, "--case", "2", "--controller", "adaptive", "--cycles", str(cycles),
+                    "--out", sim_out, "--no-plot"], check=True, stdout=subprocess.DEVNULL)
+    lockstep = load(os.path.join(sim_out, "results.json"))["runs"][0]
+    lock_max = lockstep["max_abs_error_rad"]
+    print(f"  lockstep case 2 adaptive: max |e| after the first cycle = {lock_max}")
+
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "90"],
+                fw_extra=["--cycles", str(cycles), "--end-after-trajectory", "--duration-s", "80"])
+    pair.start()
+    rc = pair.wait(pair.fw, 100)
+    pair.stop_all()
+    check(rc == 0, f"firmware exit status 0 (got {rc})")
+    fw = load(pair.fw_json)
+    print_summary(fw)
+    tracking = fw["tracking"]
+    window = fw["tracking_after_first_cycle"]
+    check(tracking["trajectory_done"], "the whole trajectory ran in RUN")
+    check(fw["supervisor"]["faults_seen"] == [], "no supervisor fault")
+    check(fw["supervisor"]["final_state"] == "STOPPED", "final state STOPPED")
+    expected_cycles = 12.0 * 1000 * (cycles - 1)
+    check(window["cycles"] >= 0.9 * expected_cycles,
+          f"error window covers >= 90% of {expected_cycles:.0f} cycles (got {window['cycles']})")
+    for j, name in enumerate(("boom", "stick", "bucket")):
+        hil = window["max_abs_error_rad"][j]
+        bound = 2.0 * lock_max[j] + 1.0e-3
+        check(hil <= bound, f"{name}: max |e| {hil:.5f} rad <= 2 x lockstep {lock_max[j]:.5f} + "
+              f"1 mrad = {bound:.5f} rad (ratio {hil / lock_max[j]:.2f})")
+
+
+def scenario_plant_killed(args, workdir):
+    """The plant dies (abrupt exit at 3 s, in RUN): the firmware faults within
+    encoder_missing_cycles_max + 1 cycles of the last complete one and never commands Track
+    again."""
+    pair = Pair(args, workdir, plant_extra=["--exit-at", "3.0"], fw_extra=["--duration-s", "20"])
+    pair.start()
+    plant_rc = pair.wait(pair.plant, 10)
+    time.sleep(0.5)
+    pair.stop_all()
+    check(plant_rc == 3, f"plant exited abruptly (status 3, got {plant_rc})")
+    check(pair.fw.returncode == 0, f"firmware exit status 0 after SIGTERM (got {pair.fw.returncode})")
+    fw = load(pair.fw_json)
+    print_summary(fw)
+    sup = fw["supervisor"]
+    first = sup["first_fault"]
+    check(fw["tracking"]["run_cycles"] > 1000, "the firmware was in RUN before the plant died")
+    check(first["valid"] and first["fault"] in ("encoder_missing", "encoder_stale"),
+          f"first fault is a missing-encoder fault (got {first['fault']})")
+    reaction = first["cycle"] - sup["last_complete_cycle"]
+    period_ms = fw["period_ns"] * 1e-6
+    print(f"  reaction: fault {reaction} cycles after the last complete cycle "
+          f"({reaction * period_ms:.0f} ms at the nominal period)")
+    bound = fw["encoder_missing_cycles_max"] + 1
+    check(1 <= reaction <= bound,
+          f"fault within {bound} cycles of the last complete cycle (got {reaction})")
+    check(sup["track_cycles_after_fault"] == 0, "no Track command after the fault (Hold only)")
+    check(sup["final_command_mode"] == "hold", f"final command Hold (got {sup['final_command_mode']})")
+
+
+def scenario_fw_killed(args, workdir):
+    """The firmware dies (SIGKILL at 3 s, in RUN): every valve holds within its command timeout
+    (10 ms) plus the plant's loop latency, and the boom sags less than 10 mrad."""
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "30"], fw_extra=["--duration-s", "30"])
+    pair.start()
+    time.sleep(3.0)
+    pair.fw.send_signal(signal.SIGKILL)
+    pair.wait(pair.fw, 5)
+    time.sleep(1.0)
+    pair.stop_all()
+    plant = load(pair.plant_json)
+    for joint in plant["joints"]:
+        name = joint["name"]
+        check(joint["ever_active"], f"{name}: valve was Active before the kill")
+        check(joint["locked"] and joint["mode"] == 1, f"{name}: valve in Hold, joint locked")
+        check(joint["last_hold_timeout"], f"{name}: hold caused by the command timeout")
+        reaction = joint["last_hold_reaction_ms"]
+        check(10.0 <= reaction <= 50.0,
+              f"{name}: hold {reaction:.2f} ms after the last demand (timeout 10 ms; bound 50 ms)")
+        check(abs(joint["velocity_rad_s"]) < 1e-12, f"{name}: at rest after the hold")
+    boom = plant["joints"][0]
+    sag = max(0.0, -boom["sag_since_last_demand_rad"])
+    print(f"  boom moved {boom['sag_since_last_demand_rad'] * 1e3:+.3f} mrad between the last "
+          f"demand and the end (sag {sag * 1e3:.3f} mrad)")
+    check(sag < 0.010, f"boom sag {sag * 1e3:.3f} mrad < 10 mrad")
+
+
+def cannelloni_garbage(rng):
+    """A random datagram: sometimes a well-formed cannelloni header, mostly noise."""
+    if rng.random() < 0.5:
+        return bytes(rng.getrandbits(8) for _ in range(rng.randint(0, 40)))
+    count = rng.randint(0, 3)
+    body = b""
+    for _ in range(count):
+        dlc = rng.randint(0, 8)
+        body += struct.pack(">IB", rng.getrandbits(11), dlc) + bytes(rng.getrandbits(8) for _ in range(dlc))
+    return struct.pack(">BBBH", 2, 0, rng.getrandbits(8), count) + body
+
+
+def scenario_garbage(args, workdir):
+    """Random invalid CAN frames through the tunnel (2 per ms from the plant's side) plus random
+    datagrams from a foreign UDP port: all counted and dropped, the loop stays in RUN."""
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "30", "--garbage-hz", "2000",
+                                            "--seed", "7"],
+                fw_extra=["--duration-s", "5"])
+    pair.start()
+    rng = random.Random(11)
+    foreign = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    foreign.bind(("127.0.0.1", 0))
+    sent_foreign = 0
+    time.sleep(1.0)
+    while time.monotonic() - pair.fw_start < 4.0:
+        foreign.sendto(cannelloni_garbage(rng), ("127.0.0.1", args.port_base))
+        sent_foreign += 1
+        time.sleep(0.005)
+    foreign.close()
+    rc = pair.wait(pair.fw, 15)
+    pair.plant.send_signal(signal.SIGTERM)  # garbage sent after the firmware exited is lost
+    pair.stop_all()
+    check(rc == 0, f"firmware exit status 0 (got {rc})")
+    fw = load(pair.fw_json)
+    plant = load(pair.plant_json)
+    print_summary(fw)
+    garbage = plant["faults"]["garbage_sent"]
+    rejects = fw["rejects"]
+    protocol_rejects = sum(v for k, v in rejects.items()
+                           if k not in ("stale_counter", "repeated_counter"))
+    print(f"  garbage frames sent {garbage}; firmware rejects {rejects}")
+    check(garbage > 5000, f"the plant sent garbage frames ({garbage})")
+    # All but those in flight when the firmware exited (a few ms at 2 per ms).
+    check(0.98 * garbage <= protocol_rejects <= garbage,
+          f"every garbage frame that arrived was rejected: {protocol_rejects} of {garbage}")
+    check(fw["port"]["receive_errors"] >= sent_foreign,
+          f"{sent_foreign} foreign datagrams dropped by the tunnel (receive_errors "
+          f"{fw['port']['receive_errors']})")
+    check(fw["supervisor"]["faults_seen"] == [], "no supervisor fault")
+    check(fw["tracking"]["run_cycles"] > 3000, f"stayed in RUN ({fw['tracking']['run_cycles']} cycles)")
+    check(max(fw["tracking"]["max_abs_error_rad"]) < 0.15, "tracking error within the supervisor bound")
+
+
+def scenario_sigterm(args, workdir):
+    """SIGTERM: the firmware finishes the cycle, sends Hold for 5 cycles, writes its telemetry and
+    exits 0; the plant's valves are then in commanded Hold (not a timeout)."""
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "30"], fw_extra=["--duration-s", "30"])
+    pair.start()
+    time.sleep(2.5)
+    sent = time.monotonic()
+    pair.fw.send_signal(signal.SIGTERM)
+    rc = pair.wait(pair.fw, 10)
+    exit_s = time.monotonic() - sent
+    time.sleep(0.05)  # < command timeout + the controller heartbeat timeout: still commanded Hold
+    pair.plant.send_signal(signal.SIGTERM)
+    pair.stop_all()
+    check(rc == 0, f"firmware exit status 0 (got {rc}) after {exit_s * 1e3:.0f} ms")
+    fw = load(pair.fw_json)
+    print_summary(fw)
+    check(fw["signal"] == signal.SIGTERM, "telemetry records SIGTERM")
+    check(fw["supervisor"]["final_state"] == "STOPPED", "final state STOPPED")
+    check(fw["supervisor"]["hold_cycles_sent"] == 5, "5 hold cycles sent")
+    check(fw["tracking"]["run_cycles"] > 1000, "was in RUN before the signal")
+    plant = load(pair.plant_json)
+    for joint in plant["joints"]:
+        check(joint["mode"] == 1 and joint["locked"], f"{joint['name']}: valve in Hold")
+        check(not joint["last_hold_timeout"], f"{joint['name']}: hold was commanded, not a timeout")
+
+
+# --------------------------------------------------------------------------------------------
+def parse_candump(path):
+    """candump -L lines: (timestamp) interface id#data."""
+    frames = []
+    with open(path, encoding="utf-8") as handle:
+        for line in handle:
+            parts = line.split()
+            if len(parts) != 3 or "#" not in parts[2]:
+                continue
+            stamp = float(parts[0].strip("()"))
+            ident, data = parts[2].split("#", 1)
+            frames.append((stamp, int(ident, 16), bytes.fromhex(data)))
+    return frames
+
+
+def scenario_uml(args, workdir):
+    """The same programs over SocketCAN vcan0 inside user-mode Linux, at --rate-hz, with candump
+    recording the bus; the log is checked for the SYNC period and decoded."""
+    rate = args.uml_rate_hz
+    period_ms = 1000.0 / rate
+    duration = 8.0
+    dump = os.path.join(workdir, "candump.log")
+    fw_json = os.path.join(workdir, "fw.json")
+    plant_json = os.path.join(workdir, "plant.json")
+    timeout_ms = 5 * period_ms
+    inner = (f"candump -L vcan0 > {dump} & dump=$!; sleep 0.3; "
+             f"{args.plant} --bus socketcan:vcan0 --case 2 --duration-s {duration + 3} "
+             f"--command-timeout-ms {timeout_ms:.0f} --telemetry {plant_json} & plant=$!; "
+             f"sleep 0.3; {args.fw} --bus socketcan:vcan0 --rate-hz {rate} --duration-s {duration} "
+             f"--telemetry {fw_json}; status=$?; kill -TERM $plant; wait $plant; "
+             f"sleep 0.2; kill -INT $dump; wait $dump; exit $status")
+    result = subprocess.run([args.uml_run, "-t", "60", inner], capture_output=True, text=True)
+    print("\n".join("    " + l for l in (result.stdout + result.stderr).splitlines()[-20:]))
+    check(result.returncode == 0, f"uml run exit status 0 (got {result.returncode})")
+    fw = load(fw_json)
+    print_summary(fw)
+    check(fw["tracking"]["run_cycles"] > 0.5 * duration * rate, "firmware reached RUN and stayed")
+    check(fw["supervisor"]["faults_seen"] == [], f"no supervisor fault ({fw['supervisor']['faults_seen']})")
+
+    frames = parse_candump(dump)
+    syncs = [(t, d[0]) for t, i, d in frames if i == 0x080 and len(d) == 1]
+    check(len(syncs) > 0.8 * duration * rate, f"{len(syncs)} SYNC frames on the bus")
+    intervals = sorted((b[0] - a[0]) * 1e3 for a, b in zip(syncs, syncs[1:]))
+    median = intervals[len(intervals) // 2]
+    mean = (syncs[-1][0] - syncs[0][0]) * 1e3 / (len(syncs) - 1)
+    print(f"  SYNC interval: median {median:.3f} ms, mean {mean:.3f} ms, p1 {intervals[len(intervals) // 100]:.3f}, "
+          f"p99 {intervals[len(intervals) * 99 // 100]:.3f} ms (period {period_ms:.3f} ms)")
+    check(abs(mean - period_ms) <= 0.05 * period_ms, "mean SYNC period within 5% of the nominal")
+    check(abs(median - period_ms) <= 0.2 * period_ms, "median SYNC interval within 20% of the nominal")
+    counters_ok = all((b[1] - 1) % 240 == a[1] % 240 for a, b in zip(syncs, syncs[1:]))
+    check(counters_ok, "SYNC counters increase by 1 (1..240 wrapping)")
+    # Decode: every encoder PDO answers the latest SYNC with a valid in-range position.
+    last_sync = None
+    answered = 0
+    bad = 0
+    demands = 0
+    for stamp, ident, data in frames:
+        if ident == 0x080:
+            last_sync = data[0]
+        elif 0x191 <= ident <= 0x193:
+            counts, status, counter = struct.unpack("<iBB", data)
+            ok = len(data) == 6 and status & 0x01 and not status & 0xF8 and -131072 <= counts <= 131071
+            ok = ok and counter == last_sync
+            answered += 1 if ok else 0
+            bad += 0 if ok else 1
+        elif 0x221 <= ident <= 0x223:
+            torque, control, counter = struct.unpack("<hHB", data)
+            demands += 1 if len(data) == 5 and control & 0xFFFC == 0 else 0
+    print(f"  decoded: {answered} encoder PDOs answering the current SYNC, {bad} not, {demands} valve demands")
+    check(answered >= 3 * 0.95 * len(syncs), "encoder PDOs answer >= 95% of the SYNCs (3 each)")
+    check(bad <= 0.05 * answered, "late/invalid encoder PDOs <= 5%")
+    check(demands >= 3 * 0.9 * len(syncs), "valve demands for >= 90% of the SYNCs")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("scenario", choices=["tracking", "plant-killed", "fw-killed", "garbage",
+                                             "sigterm", "uml"])
+    parser.add_argument("--fw", required=True)
+    parser.add_argument("--plant", required=True)
+    parser.add_argument("--sim")
+    parser.add_argument("--uml-run")
+    parser.add_argument("--uml-rate-hz", type=float, default=100.0)
+    parser.add_argument("--port-base", type=int, default=47200)
+    parser.add_argument("--keep", action="store_true", help="keep the work folder")
+    args = parser.parse_args()
+    workdir = tempfile.mkdtemp(prefix=f"hil-{args.scenario}-")
+    print(f"hil {args.scenario}: work folder {workdir}", flush=True)
+    scenario = {"tracking": scenario_tracking, "plant-killed": scenario_plant_killed,
+                "fw-killed": scenario_fw_killed, "garbage": scenario_garbage,
+                "sigterm": scenario_sigterm, "uml": scenario_uml}[args.scenario]
+    scenario(args, workdir)
+    if FAILURES:
+        print(f"hil {args.scenario}: {len(FAILURES)} check(s) failed (files kept in {workdir})")
+        return 1
+    if not args.keep:
+        subprocess.run(["rm", "-rf", workdir], check=False)
+    print(f"hil {args.scenario}: all checks passed")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
