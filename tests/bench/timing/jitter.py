@@ -53,13 +53,17 @@ def machine_info():
     rt_flag = read("/sys/kernel/realtime")
     preempt_rt = rt_flag == "1" or "PREEMPT_RT" in uname_v
     preempt_mode = read("/sys/kernel/debug/sched/preempt")
-    virt = None
+    hypervisor_flag = bool(re.search(r"^flags\s*:.*\bhypervisor\b", cpuinfo, re.M))
+    vm, container = ("hypervisor flag set" if hypervisor_flag else "none detected"), None
     if shutil.which("systemd-detect-virt"):
-        r = subprocess.run(["systemd-detect-virt"], capture_output=True, text=True, check=False)
-        virt = r.stdout.strip() or None
-    if virt is None:
-        virt = "hypervisor flag set" if re.search(r"^flags\s*:.*\bhypervisor\b", cpuinfo, re.M) \
-            else "none detected"
+        for flag in ("-v", "-c"):
+            r = subprocess.run(["systemd-detect-virt", flag], capture_output=True, text=True,
+                               check=False)
+            if flag == "-v" and r.stdout.strip() not in ("", "none"):
+                vm = r.stdout.strip()
+            if flag == "-c":
+                container = r.stdout.strip() or None
+    virt = "vm: %s, container: %s" % (vm, container or "none")
     governors = sorted({read(p) for p in
                         (f"/sys/devices/system/cpu/cpu{i}/cpufreq/scaling_governor"
                          for i in range(os.cpu_count() or 1)) if read(p)})
@@ -293,6 +297,9 @@ def main():
         "final_state": (tel.get("supervisor") or {}).get("final_state"),
         "latched_faults": (tel.get("supervisor") or {}).get("latched_faults"),
         "frames_rejected": (tel.get("executive") or {}).get("frames_rejected"),
+        "incomplete_cycles": (tel.get("executive") or {}).get("incomplete_cycles"),
+        "run_cycles": (tel.get("tracking") or {}).get("run_cycles"),
+        "first_fault": (tel.get("supervisor") or {}).get("first_fault"),
         "wake_latency": hist_json(fw_wake),
     }
     for key in ("compute", "cycle", "sensor_to_actuator"):
@@ -341,10 +348,15 @@ def main():
         s = result["firmware"][key]
         print("%-28s %8d %s %s %s %s" % (name, s["count"], fmt(s["p50_us"]), fmt(s["p99_us"]),
                                          fmt(s["p999_us"]), fmt(s["max_us"])))
-    print("overruns %s (periods skipped %s) in %s cycles; final state %s; faults %s" % (
-        result["firmware"]["overruns"], result["firmware"]["skipped_periods"],
-        result["firmware"]["cycles"], result["firmware"]["final_state"],
-        result["firmware"]["latched_faults"]))
+    f = result["firmware"]
+    print("overruns %s (periods skipped %s), incomplete cycles %s, RUN cycles %s of %s; "
+          "final state %s; faults %s" % (f["overruns"], f["skipped_periods"],
+                                         f["incomplete_cycles"], f["run_cycles"], f["cycles"],
+                                         f["final_state"], f["latched_faults"]))
+    first = f["first_fault"] or {}
+    if first.get("valid"):
+        print("first fault: %s at %.3f s (cycle %s); the loop ran on in FAULT (valves held)"
+              % (first.get("fault"), first.get("t_s", 0.0), first.get("cycle")))
     t = result["target_wake_p99_within_10pct"]
     print("target fw p99 <= 1.10 x cyclictest p99: %s (%s vs %s us)" % (
         "met" if t["met"] else "MISSED", t["firmware_p99_us"], t["cyclictest_p99_us"]))

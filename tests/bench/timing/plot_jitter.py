@@ -19,6 +19,8 @@ def steps(ax, s, label, color):
         return
     xs = list(range(len(bins) + 1))
     ys = [c / n for c in bins] + [0.0]
+    if s.get("overflow"):
+        label += "  (%d beyond 2000 µs)" % s["overflow"]
     ax.step(xs, ys, where="post", label=label, color=color, linewidth=1.0)
     for key, style in (("p99_us", "--"), ("p999_us", ":")):
         if s.get(key) is not None:
@@ -41,6 +43,8 @@ def main():
     a.set_yscale("log")
     a.set_xscale("symlog", linthresh=100)
     a.set_xlim(0, 2000)
+    a.set_xticks([0, 10, 20, 50, 100, 200, 500, 1000, 2000])
+    a.set_xticklabels(["0", "10", "20", "50", "100", "200", "500", "1000", "2000"])
     a.set_xlabel("wake-up latency [µs] (1 µs bins; dashed p99, dotted p99.9)")
     a.set_ylabel("fraction of cycles")
     a.set_title("Wake-up latency at 1 kHz, SCHED_FIFO %d, same run (%s s firmware)\n"
@@ -58,6 +62,8 @@ def main():
     b.set_yscale("log")
     b.set_xscale("symlog", linthresh=100)
     b.set_xlim(0, 2000)
+    b.set_xticks([0, 10, 20, 50, 100, 200, 500, 1000, 2000])
+    b.set_xticklabels(["0", "10", "20", "50", "100", "200", "500", "1000", "2000"])
     b.set_xlabel("excavator-fw per-cycle durations [µs]")
     b.set_ylabel("fraction of cycles")
     b.set_title("excavator-fw: %s cycles, %s overruns" % (
