@@ -21,12 +21,14 @@ extern char** environ;
 namespace {
 
 constexpr const char* kUsage =
-    "usage: excavator-sim [--case 1|2|3|all] [--controller adaptive-paper|adaptive|pd|"
+    "usage: excavator-sim [--case 1|2|3|all]\n"
+    "                     [--controller adaptive-paper|adaptive|adaptive-lockstep|pd|"
     "computed-torque|all]\n"
     "                     [--cycles N] [--out DIR] [--no-soil] [--alpha A2,A3,A4]\n"
     "                     [--csv-every N] [--no-plot]\n"
     "  --case        the paper's case (default all)\n"
-    "  --controller  control law (default all)\n"
+    "  --controller  control law (default all); adaptive-lockstep is the adaptive law re-tuned\n"
+    "                on this plant (docs/controller.md, \"Lockstep tuning\")\n"
     "  --cycles      digging cycles after the lead-in, >= 2 (default 2); errors are measured\n"
     "                after the first cycle\n"
     "  --out         output folder (default out/): results.json, case<N>_<controller>.csv, PNGs\n"
@@ -37,7 +39,8 @@ constexpr const char* kUsage =
 
 struct Arguments {
   std::vector<int> cases{1, 2, 3};
-  std::vector<std::string> controllers{"adaptive-paper", "adaptive", "pd", "computed-torque"};
+  std::vector<std::string> controllers{exc::sim::kLockstepControllers.begin(),
+                                       exc::sim::kLockstepControllers.end()};
   std::uint32_t cycles = 2;
   std::string out = "out";
   bool soil = true;

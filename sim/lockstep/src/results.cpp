@@ -53,7 +53,7 @@ std::string results_json(std::span<const LockstepResult> results) {
 std::string results_table(std::span<const LockstepResult> results) {
   std::string out;
   char line[256];
-  std::snprintf(line, sizeof line, "%-4s %-15s %-6s %12s %12s %12s %10s  %s\n", "case",
+  std::snprintf(line, sizeof line, "%-4s %-17s %-6s %12s %12s %12s %10s  %s\n", "case",
                 "controller", "joint", "max|e| rad", "rms e rad", "peak|tau| Nm", "sum rho",
                 "state");
   out += line;
@@ -67,7 +67,7 @@ std::string results_table(std::span<const LockstepResult> results) {
         std::snprintf(rho, sizeof rho, "%.4g", rho_sum);
       }
       const std::string state(j == 0 ? exc::fw::to_string(r.final_state) : "");
-      std::snprintf(line, sizeof line, "%-4d %-15s %-6s %12.3e %12.3e %12.4g %10s  %s\n",
+      std::snprintf(line, sizeof line, "%-4d %-17s %-6s %12.3e %12.3e %12.4g %10s  %s\n",
                     r.case_number, r.controller.c_str(), kJoints[j], r.metrics.max_abs_error_rad[j],
                     r.metrics.rms_error_rad[j], r.metrics.peak_torque_Nm[j], j == 0 ? rho : "",
                     state.c_str());

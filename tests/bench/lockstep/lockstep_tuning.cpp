@@ -92,6 +92,17 @@ int main(int argc, char** argv) {
       }
     }
     static constexpr double kLimits[3] = {5.0e5, 2.5e5, 8.0e4};
+    // Saturated cycles (|τ| at 99.9 % of the limit) and the time of the first one, per joint.
+    std::array<std::size_t, 3> saturated{};
+    std::array<double, 3> first_saturated_s{-1.0, -1.0, -1.0};
+    for (const exc::sim::SeriesRow& row : r.series) {
+      for (std::size_t j = 0; j < 3; ++j) {
+        if (std::abs(row.torque_Nm[j]) >= 0.999 * kLimits[j]) {
+          ++saturated[j];
+          if (first_saturated_s[j] < 0) first_saturated_s[j] = row.t_s;
+        }
+      }
+    }
     for (std::size_t j = 0; j < 3; ++j) {
       chatter[j] = n ? std::sqrt(chatter[j] / static_cast<double>(n)) / kLimits[j] : 0.0;
     }
@@ -105,6 +116,9 @@ int main(int argc, char** argv) {
         chatter[0], chatter[1], chatter[2], r.metrics.first_cycle_max_abs_error_rad[0],
         r.metrics.first_cycle_max_abs_error_rad[1], r.metrics.first_cycle_max_abs_error_rad[2],
         std::string(exc::fw::to_string(r.final_state)).c_str());
+    std::printf("   saturated cycles %zu %zu %zu, first at %.3f %.3f %.3f s\n", saturated[0],
+                saturated[1], saturated[2], first_saturated_s[0], first_saturated_s[1],
+                first_saturated_s[2]);
   }
   return 0;
 }

@@ -36,9 +36,20 @@
 
 namespace exc::sim {
 
-/// Controller names excavator-sim accepts, in the order "all" runs them.
-inline constexpr std::array<std::string_view, 4> kLockstepControllers{"adaptive-paper", "adaptive",
-                                                                      "pd", "computed-torque"};
+/// Controller names excavator-sim accepts, in the order "all" runs them. "adaptive-lockstep" is
+/// the adaptive law re-tuned on this plant (lockstep_tuned_config()), run with the estimator at
+/// kLockstepTunedEstimatorBandwidth_rad_s; the other names are the firmware's laws as shipped.
+inline constexpr std::array<std::string_view, 5> kLockstepControllers{
+    "adaptive-paper", "adaptive", "adaptive-lockstep", "pd", "computed-torque"};
+
+/// Estimator bandwidth the re-tuned law needs [rad/s] (2π·150 Hz; the shipped default is 2π·60 Hz).
+inline constexpr double kLockstepTunedEstimatorBandwidth_rad_s =
+    2.0 * 3.14159265358979323846 * 150.0;
+
+/// RobustAdaptiveConfig::tuned() with the values the lockstep study found (docs/controller.md,
+/// "Lockstep tuning"): m = (3.5e4, 2.5e3, 500) kg·m², K = 10·m, Υ = (30, 100, 200) 1/s, the rest as
+/// tuned(). Name "adaptive-lockstep".
+[[nodiscard]] exc::fw::RobustAdaptiveConfig lockstep_tuned_config() noexcept;
 
 struct LockstepOptions {
   int case_number = 1;                  ///< the paper's case (sim case table), 1..3
@@ -51,7 +62,8 @@ struct LockstepOptions {
   /// Override of the adaptive law's configuration (e.g. a tuning study); name kept from it.
   std::optional<exc::fw::RobustAdaptiveConfig> adaptive_config;
   ComputedTorqueConfig computed_torque{};
-  /// Override of the executive's estimator bandwidth [rad/s] (tuning studies).
+  /// Override of the executive's estimator bandwidth [rad/s] (tuning studies). Unset: the shipped
+  /// EstimatorConfig, except kLockstepTunedEstimatorBandwidth_rad_s for "adaptive-lockstep".
   std::optional<double> estimator_bandwidth_rad_s;
   double max_substep_s = 1.0e-4;  ///< plant RK4 substep bound [s]
   /// Keep every n-th RUN cycle in the series (1: all; 0: none). Metrics always use every cycle.
