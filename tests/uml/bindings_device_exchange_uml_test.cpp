@@ -15,7 +15,13 @@ TEST(SocketCanDeviceExchange, PassesUnchangedOnVcan0) {
   SocketCanPort::OpenResult plant_side = SocketCanPort::open("vcan0", clock);
   ASSERT_TRUE(controller_side.port) << controller_side.error;
   ASSERT_TRUE(plant_side.port) << plant_side.error;
-  testing::run_device_exchange(*controller_side.port, *plant_side.port, clock);
+  // Wall-clock time passes here, on a shared, loaded machine: the default 20 ms valve command
+  // timeout (meant for simulated time) expired between two cycles in 2 of 4 runs inside UML.
+  // Same test, looser time options.
+  testing::DeviceExchangeOptions options;
+  options.command_timeout_ns = 250'000'000;
+  options.wait_budget_ns = 2'000'000'000;
+  testing::run_device_exchange(*controller_side.port, *plant_side.port, clock, options);
   for (const SocketCanPort* port : {controller_side.port.get(), plant_side.port.get()}) {
     EXPECT_EQ(port->counters().receive_overruns, 0U);
     EXPECT_EQ(port->counters().receive_errors, 0U);

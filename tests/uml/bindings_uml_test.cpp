@@ -409,7 +409,8 @@ TEST(SocketCanUml, SendAndReceiveDoNotAllocate) {
 TEST(SocketCanUml, InterfaceDownIsReportedAndRecovers) {
   MonotonicClock clock;
   auto port = open_vcan(clock);
-  ASSERT_TRUE(port);
+  auto peer = open_vcan(clock);
+  ASSERT_TRUE(port && peer);
   ASSERT_EQ(shell("ip link set vcan0 down"), 0);
   CanFrame frame;
   frame.id = 0x10;
@@ -417,9 +418,26 @@ TEST(SocketCanUml, InterfaceDownIsReportedAndRecovers) {
   EXPECT_EQ(port->bus_state(), BusState::Down);
   EXPECT_EQ(port->receive(frame, clock.now_ns() + kSecondNs / 10), ReceiveStatus::Down);
   ASSERT_EQ(shell("ip link set vcan0 up"), 0);
+  frame.dlc = 1;
+  frame.data[0] = 0x5A;
   EXPECT_EQ(port->send(frame), SendStatus::Ok);
   EXPECT_EQ(port->bus_state(), BusState::Active);
   EXPECT_GE(port->counters().send_errors, 1U);
+  // The frame reaches the peer. Right after "up" the kernel may hold it until its link watch
+  // has activated the device (observed: delivered up to ~1 s later, to sockets opened after this
+  // test had ended), so wait for it here.
+  CanFrame got;
+  ReceiveStatus status = ReceiveStatus::Timeout;
+  for (int attempt = 0; attempt < 3; ++attempt) {  // the peer's own ENETDOWN report comes first
+    status = peer->receive(got, clock.now_ns() + 5 * kSecondNs);
+    if (status != ReceiveStatus::Down) {
+      break;
+    }
+  }
+  ASSERT_EQ(status, ReceiveStatus::Frame);
+  EXPECT_EQ(got.id, 0x10U);
+  EXPECT_EQ(got.data[0], 0x5A);
+  EXPECT_EQ(peer->bus_state(), BusState::Active);
 }
 
 }  // namespace

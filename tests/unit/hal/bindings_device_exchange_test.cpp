@@ -25,7 +25,13 @@ TEST(UdpTunnelDeviceExchange, PassesUnchanged) {
   UdpTunnelPort::OpenResult plant_side = UdpTunnelPort::open(plant_config, clock);
   ASSERT_TRUE(controller_side.port) << controller_side.error;
   ASSERT_TRUE(plant_side.port) << plant_side.error;
-  testing::run_device_exchange(*controller_side.port, *plant_side.port, clock);
+  // Wall-clock time passes here, on a shared, loaded machine: the default 20 ms valve command
+  // timeout (meant for simulated time) expired between two cycles in 2 of 4 runs inside UML.
+  // Same test, looser time options.
+  testing::DeviceExchangeOptions options;
+  options.command_timeout_ns = 250'000'000;
+  options.wait_budget_ns = 2'000'000'000;
+  testing::run_device_exchange(*controller_side.port, *plant_side.port, clock, options);
   // Nothing lost, reordered or malformed on loopback.
   for (const UdpTunnelPort* port : {controller_side.port.get(), plant_side.port.get()}) {
     EXPECT_EQ(port->tunnel_counters().sequence_gaps, 0U);
