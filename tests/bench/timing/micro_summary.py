@@ -2,8 +2,10 @@
 """Summary table of the Google Benchmark JSON files written by `toolchain/bench micro`
 (each bench_* program run with --benchmark_repetitions=5 --benchmark_report_aggregates_only=true).
 
-Every benchmark is listed with the median of the 5 repetitions (real time), its coefficient of
-variation and its share of the 1 ms control period; rows are grouped by what they measure. Derived
+Every benchmark is listed with the median of the 5 repetitions, in CPU time (what the code costs
+on a core it has to itself, as the SCHED_FIFO firmware has) and in real time (what this machine
+delivered, time slices lost to other processes included), the coefficient of variation of the real
+time, and both as a share of the 1 ms control period; rows are grouped by what they measure. Derived
 rows: the controller step the firmware runs every cycle (adaptive law + estimator, target < 0.1 % of
 the period) and the lockstep real-time factor (target >= 1000x).
 
@@ -25,6 +27,8 @@ GROUPS = [
     ("codec", r"^BM_(Encode|Decode)"),
     ("dynamics", r"^BM_(ForwardDynamics|InverseDynamics|PlantAcceleration)"),
     ("RK4 step (1 ms)", r"^BM_PlantStep"),
+    # bench_hal's cycle is the bus traffic of one cycle only (codecs + MemoryBus, no law, no plant).
+    ("bus cycle", r"^BM_LockstepCycleOverMemoryBus$"),
     ("lockstep cycle", r"Lockstep.*Cycle|Cycle.*Lockstep"),
     ("lockstep run", r"Lockstep"),
 ]
@@ -66,6 +70,8 @@ def load(paths):
         e["group"] = next((g for g, rx in GROUPS if re.search(rx, e["name"])), "other")
         if "median_ns" in e:
             e["percent_of_period"] = 100.0 * e["median_ns"] / PERIOD_NS
+        if "median_cpu_ns" in e:
+            e["percent_of_period_cpu"] = 100.0 * e["median_cpu_ns"] / PERIOD_NS
     order = [g for g, _ in GROUPS] + ["other"]
     rows.sort(key=lambda e: order.index(e["group"]))
     return rows
@@ -82,29 +88,33 @@ def fmt_ns(ns):
 
 
 def derived(rows):
-    def median(rx):
+    def median(rx, key):
         for e in rows:
-            if re.search(rx, e["name"]) and "median_ns" in e:
-                return e["median_ns"]
+            if re.search(rx, e["name"]) and key in e:
+                return e[key]
         return None
 
     out = {}
-    law = median(r"^BM_RobustAdaptiveTunedStep$")
-    paper = median(r"^BM_RobustAdaptivePaperStep$")
-    est = median(r"^BM_EstimatorStep$")
-    for key, value in (("adaptive (tuned) + estimator", law), ("adaptive (paper) + estimator",
-                                                                paper)):
-        if value is not None and est is not None:
-            total = value + est
+    for key, law_rx in (("adaptive (tuned) + estimator", r"^BM_RobustAdaptiveTunedStep$"),
+                        ("adaptive (paper) + estimator", r"^BM_RobustAdaptivePaperStep$")):
+        law, est = median(law_rx, "median_ns"), median(r"^BM_EstimatorStep$", "median_ns")
+        law_cpu = median(law_rx, "median_cpu_ns")
+        est_cpu = median(r"^BM_EstimatorStep$", "median_cpu_ns")
+        if None not in (law, est, law_cpu, est_cpu):
+            total, total_cpu = law + est, law_cpu + est_cpu
             out[key] = {"median_ns": total, "percent_of_period": 100.0 * total / PERIOD_NS,
-                        "target_percent": 0.1, "met": 100.0 * total / PERIOD_NS < 0.1}
+                        "median_cpu_ns": total_cpu,
+                        "percent_of_period_cpu": 100.0 * total_cpu / PERIOD_NS,
+                        "target_percent": 0.1,
+                        "met": 100.0 * max(total, total_cpu) / PERIOD_NS < 0.1}
     # One RK4 substep: the 1 ms plant step divided by its substep count (from its label).
     for e in rows:
         m = re.search(r"(\d+) RK4 substeps", e.get("label", ""))
-        if e["group"] == "RK4 step (1 ms)" and m and "median_ns" in e:
-            per = e["median_ns"] / int(m.group(1))
+        if e["group"] == "RK4 step (1 ms)" and m and "median_ns" in e and "median_cpu_ns" in e:
+            per, per_cpu = e["median_ns"] / int(m.group(1)), e["median_cpu_ns"] / int(m.group(1))
             out["one RK4 substep (%s / %s)" % (e["name"], m.group(1))] = {
-                "median_ns": per, "percent_of_period": 100.0 * per / PERIOD_NS}
+                "median_ns": per, "percent_of_period": 100.0 * per / PERIOD_NS,
+                "median_cpu_ns": per_cpu, "percent_of_period_cpu": 100.0 * per_cpu / PERIOD_NS}
     # Lockstep real-time factor: from a whole-run benchmark if one reports simulated time, else
     # from one cycle (1 ms simulated per cycle).
     for e in rows:
@@ -113,13 +123,17 @@ def derived(rows):
                          None)
             if sim_s:
                 factor = sim_s * 1e9 / e["median_ns"]
+                factor_cpu = sim_s * 1e9 / e.get("median_cpu_ns", e["median_ns"])
                 out["lockstep real-time factor (%s)" % e["name"]] = {
-                    "factor": factor, "target": 1000.0, "met": factor >= 1000.0}
+                    "factor": factor, "factor_cpu": factor_cpu, "target": 1000.0,
+                    "met": factor >= 1000.0}
     for e in rows:
-        if e["group"] == "lockstep cycle" and "median_ns" in e and e["program"] != "bench_hal":
+        if e["group"] == "lockstep cycle" and "median_ns" in e:
             factor = PERIOD_NS / e["median_ns"]
+            factor_cpu = PERIOD_NS / e.get("median_cpu_ns", e["median_ns"])
             out["lockstep real-time factor (%s, 1 ms per cycle)" % e["name"]] = {
-                "factor": factor, "target": 1000.0, "met": factor >= 1000.0}
+                "factor": factor, "factor_cpu": factor_cpu, "target": 1000.0,
+                "met": factor >= 1000.0}
     return out
 
 
@@ -134,27 +148,28 @@ def main(argv):
     if not rows:
         print("micro_summary: no aggregate results in %s" % " ".join(argv), file=sys.stderr)
         return 1
-    print("%-16s %-62s %11s %6s %9s" % ("group", "benchmark (program) [label]", "median", "cv",
-                                        "% of 1ms"))
+    print("%-16s %-62s %11s %11s %6s %9s %9s" % (
+        "group", "benchmark (program) [label]", "CPU", "real", "cv", "CPU %", "real %"))
     for e in rows:
         name = "%s (%s)" % (e["name"], e["program"].replace("bench_", ""))
         if e.get("label"):
             name += " [%s]" % e["label"]
-        pct = e.get("percent_of_period")
-        print("%-16s %-62s %11s %5.1f%% %9s%s" % (
-            e["group"], name[:62], fmt_ns(e.get("median_ns")), 100.0 * e.get("cv", 0.0),
+        pct, pct_cpu = e.get("percent_of_period"), e.get("percent_of_period_cpu")
+        print("%-16s %-62s %11s %11s %5.1f%% %9s %9s%s" % (
+            e["group"], name[:62], fmt_ns(e.get("median_cpu_ns")), fmt_ns(e.get("median_ns")),
+            100.0 * e.get("cv", 0.0), "-" if pct_cpu is None else "%.4f" % pct_cpu,
             "-" if pct is None else "%.4f" % pct, "  ERROR " + e["error"] if "error" in e else ""))
     d = derived(rows)
     for key, v in d.items():
         if "factor" in v:
-            print("%-79s %10.0fx  target >= %.0fx: %s" % (key, v["factor"], v["target"],
-                                                           "met" if v["met"] else "MISSED"))
-        elif "target_percent" in v:
-            print("%-79s %11s %.4f %%  target < %.1f %%: %s" % (
-                key, fmt_ns(v["median_ns"]), v["percent_of_period"], v["target_percent"],
-                "met" if v["met"] else "MISSED"))
+            print("%-79s %10.0fx %10.0fx  target >= %.0fx (real time): %s" % (
+                key, v["factor_cpu"], v["factor"], v["target"], "met" if v["met"] else "MISSED"))
         else:
-            print("%-79s %11s %.4f %%" % (key, fmt_ns(v["median_ns"]), v["percent_of_period"]))
+            print("%-79s %11s %11s %16.4f %9.4f%s" % (
+                key, fmt_ns(v["median_cpu_ns"]), fmt_ns(v["median_ns"]),
+                v["percent_of_period_cpu"], v["percent_of_period"],
+                "  target < %.1f %%: %s" % (v["target_percent"], "met" if v["met"] else "MISSED")
+                if "target_percent" in v else ""))
     if out_json:
         with open(out_json, "w", encoding="utf-8") as f:
             json.dump({"period_ns": PERIOD_NS, "benchmarks": rows, "derived": d}, f, indent=1)
