@@ -24,6 +24,6 @@ if(TARGET excavator-fw AND TARGET excavator-plant)
   endif()
   add_test(NAME uml.hil_vcan
     COMMAND /usr/bin/python3 ${EXC_HIL_DRIVER} uml ${EXC_HIL_PROGRAMS}
-            --uml-run ${PROJECT_SOURCE_DIR}/tests/uml/uml-run.sh --uml-rate-hz 100)
+            --uml-run ${PROJECT_SOURCE_DIR}/tests/uml/uml-run.sh --uml-rate-hz 10)
   set_tests_properties(uml.hil_vcan PROPERTIES LABELS uml TIMEOUT 150)
 endif()

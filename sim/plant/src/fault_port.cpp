@@ -54,7 +54,9 @@ double FaultInjectingPort::uniform() noexcept {
 }
 
 SendStatus FaultInjectingPort::send(const CanFrame& frame) noexcept {
-  const std::int64_t now_ns = clock_.now_ns();
+  // The clock only when a fault needs it (a clock read is a trapped syscall under user-mode Linux).
+  const bool timed = faults_.stop_heartbeat_at_ns >= 0 || faults_.delay_ns > 0;
+  const std::int64_t now_ns = timed ? clock_.now_ns() : 0;
   if (faults_.stop_heartbeat_at_ns >= 0 && now_ns - start_ns_ >= faults_.stop_heartbeat_at_ns &&
       is_heartbeat(frame)) {
     ++counters_.heartbeats_suppressed;

@@ -64,6 +64,9 @@ struct Options {
   double command_timeout_ms = 10.0;
   double controller_heartbeat_timeout_ms = 300.0;
   Vec3 start_rad = kDefaultStartRad;
+  /// Longest wait without a frame [ns]: the PlantBus timers (command timeout, heartbeats) run at
+  /// least this often. Integration is in 1 ms steps to the wall clock whatever this is.
+  std::int64_t idle_wake_ns = 1'000'000;
   int priority = 70;  ///< SCHED_FIFO priority; 0 = stay SCHED_OTHER (--no-rt)
 };
 
@@ -87,6 +90,7 @@ constexpr const char* kUsage =
     "  --freeze-encoder JOINT@T         boom|stick|bucket keeps reporting its angle at T s\n"
     "  --stop-heartbeat-at T            no heartbeats from T s on\n"
     "  --exit-at T                      abrupt exit at T s (like a crash: no telemetry)\n"
+    "  --idle-wake-ms T                 longest wait without a frame (1..100, default 1)\n"
     "  --priority P                     SCHED_FIFO priority 1..99 (default 70, below the "
     "firmware)\n"
     "  --no-rt                          stay SCHED_OTHER, no mlockall\n";
@@ -203,6 +207,9 @@ Options parse(int argc, char** argv) {
     } else if (arg == "--stop-heartbeat-at") {
       options.faults.stop_heartbeat_at_ns =
           static_cast<std::int64_t>(parse_double(arg, next(), 0.0, 86400.0) * 1.0e9);
+    } else if (arg == "--idle-wake-ms") {
+      options.idle_wake_ns =
+          static_cast<std::int64_t>(std::llround(parse_double(arg, next(), 1.0, 100.0) * 1.0e6));
     } else if (arg == "--priority") {
       options.priority = static_cast<int>(parse_double(arg, next(), 1, 99));
     } else if (arg == "--no-rt") {
@@ -503,7 +510,9 @@ int main(int argc, char** argv) {
     }
 
     // Encoder positions at this instant: the last step extrapolated over the partial step.
-    now_ns = clock.now_ns();
+    if (catch_up != 0) {
+      now_ns = clock.now_ns();
+    }
     const double partial_s = static_cast<double>(now_ns - sim_ns) * 1.0e-9;
     const auto& s = plant.state();
     std::array<double, 3> positions{};
@@ -557,8 +566,8 @@ int main(int argc, char** argv) {
     }
 
     // Wait for a frame, the next step boundary or the next delayed/garbage frame.
-    const std::int64_t wake_ns = std::min(sim_ns + kStepNs, port.next_due_ns());
-    const std::int64_t wait_ns = std::max<std::int64_t>(0, wake_ns - clock.now_ns());
+    const std::int64_t wake_ns = std::min(sim_ns + options.idle_wake_ns, port.next_due_ns());
+    const std::int64_t wait_ns = std::max<std::int64_t>(0, wake_ns - now_ns);
     timespec timeout{static_cast<time_t>(wait_ns / 1'000'000'000),
                      static_cast<long>(wait_ns % 1'000'000'000)};
     if (fd >= 0) {
