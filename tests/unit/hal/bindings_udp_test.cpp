@@ -39,8 +39,11 @@ std::vector<std::uint8_t> datagram(std::uint8_t sequence,
                                    std::uint8_t version = 2, std::uint8_t op_code = 0) {
   std::vector<std::uint8_t> bytes{version, op_code, sequence, 0,
                                   static_cast<std::uint8_t>(frames.size())};
+  // push_back rather than insert: GCC 12 at -O2 reports a false -Warray-bounds on the insert.
   for (const auto& frame : frames) {
-    bytes.insert(bytes.end(), frame.begin(), frame.end());
+    for (const std::uint8_t byte : frame) {
+      bytes.push_back(byte);
+    }
   }
   return bytes;
 }
@@ -50,7 +53,9 @@ std::vector<std::uint8_t> wire_frame(std::uint32_t can_id, std::vector<std::uint
       static_cast<std::uint8_t>(can_id >> 24U), static_cast<std::uint8_t>(can_id >> 16U),
       static_cast<std::uint8_t>(can_id >> 8U), static_cast<std::uint8_t>(can_id),
       static_cast<std::uint8_t>(data.size())};
-  bytes.insert(bytes.end(), data.begin(), data.end());
+  for (const std::uint8_t byte : data) {
+    bytes.push_back(byte);
+  }
   return bytes;
 }
 
