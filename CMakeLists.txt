@@ -40,3 +40,7 @@ if(EXC_BUILD_TESTS)
 endif()
 
 include(ExcFormat)
+
+# Installation layout and the Debian package (docs/deploy.md).
+include(ExcInstall)
+include(ExcPackage)

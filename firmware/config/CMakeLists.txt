@@ -6,7 +6,8 @@ get_target_property(EXC_TOML_INCLUDE_DIRS tomlplusplus::tomlplusplus INTERFACE_I
 
 add_library(exc_fw_config src/config.cpp)
 add_library(exc::fw_config ALIAS exc_fw_config)
-target_link_libraries(exc_fw_config PUBLIC exc_fw_types exc_fw_control exc_fw_supervisor)
+target_link_libraries(exc_fw_config PUBLIC exc_fw_types exc_fw_control exc_fw_supervisor
+                                           exc_fw_executive)
 # Only the headers of toml++ (not Debian's compiled, exception-enabled shared library).
 target_include_directories(exc_fw_config SYSTEM PRIVATE ${EXC_TOML_INCLUDE_DIRS})
 target_compile_definitions(exc_fw_config PRIVATE TOML_HEADER_ONLY=1 TOML_EXCEPTIONS=0

@@ -201,7 +201,7 @@ std::vector<Field> build_fields() {
   list.push_back({text("bus"), [](Draft& d, std::size_t) -> Ref { return &d.fw.bus; }, check_bus});
   list.push_back({real("rate_hz", 0, 10.0, 10000.0, false, false, "Hz"),
                   [](Draft& d, std::size_t) -> Ref { return &d.fw.rate_hz; }});
-  list.push_back({real("encoder_deadline_fraction", 0, 0.0, 1.0, true, true, "of the period"),
+  list.push_back({real("encoder_deadline_fraction", 0, 0.05, 0.95, false, false, "of the period"),
                   [](Draft& d, std::size_t) -> Ref { return &d.fw.encoder_deadline_fraction; }});
   list.push_back({integer("heartbeat_period_ns", 0, 1e6, 1e10, "ns"),
                   [](Draft& d, std::size_t) -> Ref { return &d.fw.heartbeat_period_ns; }});
@@ -234,7 +234,7 @@ std::vector<Field> build_fields() {
                   [](Draft& d, std::size_t) -> Ref { return &d.fw.trajectory.cycle_time_s; }});
   list.push_back({real("trajectory.digging_time_s", 0, 0.0, 3600.0, true, false, "s"),
                   [](Draft& d, std::size_t) -> Ref { return &d.fw.trajectory.digging_time_s; }});
-  list.push_back({integer("trajectory.cycle_count", 0, 1.0, 1e6, "cycles"),
+  list.push_back({integer("trajectory.cycle_count", 0, 1.0, 1000.0, "cycles"),
                   [](Draft& d, std::size_t) -> Ref { return &d.fw.trajectory.cycle_count; }});
   list.push_back(
       {real("trajectory.lead_in_speed_fraction", 0, 0.0, 1.0, true, false, "of the speed limit"),
@@ -744,15 +744,25 @@ FirmwareConfigResult parse_impl(std::string_view toml_text, const ConfigOverride
   };
   override_text(overrides.bus, "bus", "--bus");
   override_text(overrides.controller, "controller.law", "--controller");
-  if (overrides.rate_hz) {
-    const Field& field = *find_field("rate_hz");
-    if (!in_range(field.info, 0, *overrides.rate_hz)) {
-      errors.add(nullptr, "rate_hz (--rate-hz) = " + number_text(*overrides.rate_hz) +
-                              ": out of range; allowed " + range_text(field.info, 0));
-    } else {
-      draft.fw.rate_hz = *overrides.rate_hz;
+  const auto override_number = [&](const auto& value, std::string_view path,
+                                   std::string_view flag) {
+    if (!value) {
+      return;
     }
-  }
+    const Field& field = *find_field(path);
+    const auto number = static_cast<double>(*value);
+    if (!in_range(field.info, 0, number)) {
+      errors.add(nullptr, std::string(path) + " (" + std::string(flag) +
+                              ") = " + number_text(number) + ": out of range; allowed " +
+                              range_text(field.info, 0));
+      return;
+    }
+    store_number(field.ref(draft, 0), number, static_cast<std::int64_t>(*value));
+  };
+  override_number(overrides.rate_hz, "rate_hz", "--rate-hz");
+  override_number(overrides.encoder_deadline_fraction, "encoder_deadline_fraction",
+                  "--encoder-deadline");
+  override_number(overrides.cycle_count, "trajectory.cycle_count", "--cycles");
 
   if (!errors.empty()) {
     result.error = errors.take();
@@ -862,9 +872,8 @@ std::string validate(const FirmwareConfig& config) {
     if (const std::string_view problem = validate(config.supervisor); !problem.empty()) {
       return std::string(problem);
     }
-    const std::int64_t deadline_ns = config.encoder_deadline_offset_ns();
-    if (deadline_ns <= 0 || deadline_ns >= config.period_ns()) {
-      return "encoder_deadline_fraction: the encoder deadline must lie inside the period";
+    if (const std::string_view problem = validate(executive_config(config)); !problem.empty()) {
+      return "rate_hz/encoder_deadline_fraction/heartbeat_period_ns: " + std::string(problem);
     }
     return {};
   } catch (...) {
@@ -972,6 +981,46 @@ std::string to_toml(const FirmwareConfig& config) {
     out += '\n';
   }
   return out;
+}
+
+ExecutiveConfig executive_config(const FirmwareConfig& config) {
+  ExecutiveConfig executive;
+  executive.period_ns = config.period_ns();
+  executive.encoder_deadline_offset_ns = config.encoder_deadline_offset_ns();
+  executive.heartbeat_period_ns = config.heartbeat_period_ns;
+  executive.trajectory = config.trajectory;
+  executive.estimator = config.estimator;
+  executive.supervisor = config.supervisor;
+  return executive;
+}
+
+ConfigArguments split_config_arguments(int argc, const char* const* argv) {
+  ConfigArguments result;
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string_view arg = argv[i] != nullptr ? argv[i] : "";
+      if (arg == "--check-config") {
+        result.check_only = true;
+      } else if (arg == "--config") {
+        if (i + 1 >= argc || argv[i + 1] == nullptr || argv[i + 1][0] == '\0') {
+          result.error = "--config: missing value (a TOML file, see docs/deploy.md)";
+          return result;
+        }
+        result.config_path = argv[++i];
+      } else if (arg.starts_with("--config=")) {
+        result.config_path = std::string(arg.substr(9));
+        if (result.config_path.empty()) {
+          result.error = "--config: missing value (a TOML file, see docs/deploy.md)";
+          return result;
+        }
+      } else {
+        result.rest.emplace_back(arg);
+      }
+    }
+  } catch (...) {
+    result.error = "out of memory while reading the command line";
+  }
+  return result;
 }
 
 std::unique_ptr<ControlLaw> make_configured_law(const FirmwareConfig& config) {

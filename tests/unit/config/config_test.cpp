@@ -191,8 +191,8 @@ TEST(FirmwareConfig, LiteralMessagesOfSelectedFields) {
     const char* message;
   } cases[] = {
       {"rate_hz = 0", "rate_hz = 0: out of range; allowed [10, 10000] Hz"},
-      {"encoder_deadline_fraction = 1.0",
-       "encoder_deadline_fraction = 1: out of range; allowed (0, 1) of the period"},
+      {"encoder_deadline_fraction = 0.96",
+       "encoder_deadline_fraction = 0.96: out of range; allowed [0.05, 0.95] of the period"},
       {"[supervisor]\nheartbeat_lost_periods = 101",
        "supervisor.heartbeat_lost_periods = 101: out of range; allowed [1, 100] periods"},
       {"[supervisor]\noverrun_window_cycles = 8193",
@@ -552,6 +552,59 @@ TEST(FirmwareConfig, ArbitraryBytesNeverCrash) {
     EXPECT_FALSE(result.ok());
     EXPECT_FALSE(result.error.empty());
   }
+}
+
+}  // namespace
+}  // namespace exc::fw
+
+namespace exc::fw {
+namespace {
+
+TEST(FirmwareConfig, ExecutiveConfigCarriesTheFile) {
+  const FirmwareConfigResult result = parse_firmware_config(
+      "rate_hz = 500\nencoder_deadline_fraction = 0.25\nheartbeat_period_ns = 50_000_000\n"
+      "[trajectory]\ncycle_count = 3\n[supervisor]\ndata_valid_cycles = 20\n"
+      "[estimator]\nbandwidth_rad_s = 200.0\n");
+  ASSERT_TRUE(result.ok()) << result.error;
+  const ExecutiveConfig executive = executive_config(result.config);
+  EXPECT_EQ(executive.period_ns, 2'000'000);
+  EXPECT_EQ(executive.encoder_deadline_offset_ns, 500'000);
+  EXPECT_EQ(executive.heartbeat_period_ns, 50'000'000);
+  EXPECT_EQ(executive.trajectory.cycle_count, 3U);
+  EXPECT_EQ(executive.supervisor.data_valid_cycles, 20U);
+  EXPECT_EQ(executive.estimator.bandwidth_rad_s, 200.0);
+  EXPECT_EQ(validate(executive), "");
+}
+
+TEST(FirmwareConfig, NumericFlagsOverrideTheFile) {
+  ConfigOverrides overrides;
+  overrides.encoder_deadline_fraction = 0.3;
+  overrides.cycle_count = 7;
+  const FirmwareConfigResult result = parse_firmware_config(
+      "encoder_deadline_fraction = 0.6\n[trajectory]\ncycle_count = 2\n", overrides);
+  ASSERT_TRUE(result.ok()) << result.error;
+  EXPECT_EQ(result.config.encoder_deadline_fraction, 0.3);
+  EXPECT_EQ(result.config.trajectory.cycle_count, 7U);
+  overrides.cycle_count = 0;
+  EXPECT_TRUE(contains(parse_firmware_config("", overrides).error,
+                       "trajectory.cycle_count (--cycles) = 0: out of range; allowed [1, 1000]"));
+}
+
+TEST(ConfigArguments, SplitsConfigOptionsFromTheRest) {
+  const char* argv[] = {"excavator-fw", "--bus",   "udp:1:2",        "--config",
+                        "a.toml",       "--no-rt", "--check-config", "--rate-hz=500"};
+  const ConfigArguments split = split_config_arguments(8, argv);
+  EXPECT_EQ(split.error, "");
+  EXPECT_EQ(split.config_path, "a.toml");
+  EXPECT_TRUE(split.check_only);
+  EXPECT_EQ(split.rest, (std::vector<std::string>{"--bus", "udp:1:2", "--no-rt", "--rate-hz=500"}));
+
+  const char* inline_form[] = {"excavator-fw", "--config=b.toml"};
+  EXPECT_EQ(split_config_arguments(2, inline_form).config_path, "b.toml");
+  const char* missing[] = {"excavator-fw", "--config"};
+  EXPECT_TRUE(contains(split_config_arguments(2, missing).error, "--config: missing value"));
+  const char* none[] = {"excavator-fw"};
+  EXPECT_EQ(split_config_arguments(1, none).config_path, "");
 }
 
 }  // namespace

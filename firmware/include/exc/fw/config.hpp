@@ -16,9 +16,11 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "exc/fw/control_law.hpp"
 #include "exc/fw/estimator.hpp"
+#include "exc/fw/executive.hpp"
 #include "exc/fw/pd.hpp"
 #include "exc/fw/robust_adaptive.hpp"
 #include "exc/fw/supervisor.hpp"
@@ -46,7 +48,7 @@ struct FirmwareConfig {
   std::string bus = "socketcan:can0";
   /// Control loop rate [Hz]. Allowed [10, 10000]; the shipped value is 1000 (period 1 ms).
   double rate_hz = 1000.0;
-  /// Encoder receive deadline as a fraction of the period. Allowed (0, 1).
+  /// Encoder receive deadline as a fraction of the period. Allowed [0.05, 0.95].
   double encoder_deadline_fraction = 0.5;
   /// Producer period of the controller's own heartbeat (0x701) [ns]. Allowed [1e6, 1e10].
   std::int64_t heartbeat_period_ns = 100'000'000;
@@ -75,9 +77,11 @@ struct FirmwareConfig {
 /// What the command line overrides. Flags win over the file; they are applied before the law's
 /// section is chosen and before validation, and are range-checked like the file's values.
 struct ConfigOverrides {
-  std::optional<std::string> bus;         ///< --bus
-  std::optional<double> rate_hz;          ///< --rate-hz
-  std::optional<std::string> controller;  ///< --controller
+  std::optional<std::string> bus;                   ///< --bus
+  std::optional<double> rate_hz;                    ///< --rate-hz
+  std::optional<std::string> controller;            ///< --controller
+  std::optional<double> encoder_deadline_fraction;  ///< --encoder-deadline
+  std::optional<std::uint32_t> cycle_count;         ///< --cycles (trajectory.cycle_count)
 };
 
 /// The outcome of loading: `config` is meaningful only when `error` is empty. `error` holds one
@@ -112,6 +116,21 @@ struct FirmwareConfigResult {
 /// The configuration as TOML text that parse_firmware_config() reads back to the same values
 /// (every key, the selected law's section only). For logging the effective configuration.
 [[nodiscard]] std::string to_toml(const FirmwareConfig& config);
+
+/// The executive's part: period and encoder deadline from rate_hz, heartbeat, trajectory,
+/// estimator, supervisor. Passes exc::fw::validate(ExecutiveConfig) when `config` is valid.
+[[nodiscard]] ExecutiveConfig executive_config(const FirmwareConfig& config);
+
+/// The command line split for a program that takes `--config FILE` (or `--config=FILE`) and
+/// `--check-config` in front of its own options: `config_path` empty when not given, `rest` the
+/// other arguments in order (argv[0] excluded). `error` names a --config without a value.
+struct ConfigArguments {
+  std::string config_path;
+  bool check_only = false;  ///< --check-config: load, validate, print the effective file, exit
+  std::vector<std::string> rest;
+  std::string error;
+};
+[[nodiscard]] ConfigArguments split_config_arguments(int argc, const char* const* argv);
 
 /// The configured control law (RobustAdaptiveLaw or PdLaw). nullptr when config is invalid.
 [[nodiscard]] std::unique_ptr<ControlLaw> make_configured_law(const FirmwareConfig& config);

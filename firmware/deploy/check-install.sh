@@ -1,0 +1,143 @@
+#!/usr/bin/env bash
+# check-install.sh: install the build tree into a staging directory (DESTDIR) and check the layout
+# that docs/deploy.md documents, the systemd units (systemd-analyze verify, when available) and
+# that the installed configuration loads (excavator-fw --config FILE --check-config, when built).
+# Run by ctest as deploy.install_layout; exit 0 pass, 1 fail.
+#
+#   check-install.sh --build DIR --bindir /usr/local/bin --confdir /usr/local/etc/excavator \
+#                    --unitdir /usr/local/lib/systemd/system --docdir /usr/local/share/doc/... \
+#                    --programs "excavator-fw excavator-plant" \
+#                    [--emulator "qemu-aarch64 -L /usr/aarch64-linux-gnu"]
+set -euo pipefail
+
+build='' bindir='' confdir='' unitdir='' docdir='' emulator='' programs=''
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build) build=$2; shift 2 ;;
+    --bindir) bindir=$2; shift 2 ;;
+    --confdir) confdir=$2; shift 2 ;;
+    --unitdir) unitdir=$2; shift 2 ;;
+    --docdir) docdir=$2; shift 2 ;;
+    --emulator) emulator=$2; shift 2 ;;
+    --programs) programs=$2; shift 2 ;;
+    *) echo "check-install.sh: unknown argument '$1'" >&2; exit 2 ;;
+  esac
+done
+
+stage=$(mktemp -d "${TMPDIR:-/tmp}/exc-install.XXXXXX")
+trap 'rm -rf "$stage"' EXIT
+failures=0
+fail() { echo "FAIL: $*"; failures=$((failures + 1)); }
+pass() { echo "ok:   $*"; }
+
+DESTDIR=$stage cmake --install "$build" >"$stage.log" 2>&1 || { cat "$stage.log"; rm -f "$stage.log"; echo "FAIL: cmake --install"; exit 1; }
+rm -f "$stage.log"
+echo "installed into $stage"
+
+expect_file() {  # PATH [executable]
+  local path=$stage$1
+  if [ ! -f "$path" ]; then
+    fail "missing $1"
+  elif [ "${2-}" = executable ] && [ ! -x "$path" ]; then
+    fail "$1 is not executable"
+  else
+    pass "$1"
+  fi
+}
+
+have_fw=0
+for program in $programs; do
+  expect_file "$bindir/$program" executable
+  [ "$program" = excavator-fw ] && have_fw=1
+done
+[ $have_fw = 1 ] || echo "note: excavator-fw is not built in this configuration; bin/ not checked for it"
+expect_file "$confdir/excavator-fw.toml"
+expect_file "$confdir/paper.toml"
+expect_file "$confdir/tuned.toml"
+expect_file "$unitdir/excavator-fw.service"
+expect_file "$unitdir/excavator-can@.service"
+expect_file "$docdir/deploy.md"
+expect_file "$docdir/protocol.md"
+expect_file "$docdir/examples/80-can0.network"
+
+# Nothing may land outside the prefix tree and /etc (a Debian package must not own stray paths).
+while IFS= read -r path; do
+  case "$path" in
+    "$bindir"/*|"$confdir"/*|"$unitdir"/*|"$docdir"/*) ;;
+    *) fail "unexpected installed file $path" ;;
+  esac
+done < <(cd "$stage" && find . -type f | sed 's|^\.||')
+
+unit=$stage$unitdir/excavator-fw.service
+can_unit=$stage$unitdir/excavator-can@.service
+if [ -f "$unit" ]; then
+  # The real-time settings and the CAN binding the deployment relies on.
+  for line in 'CPUSchedulingPolicy=fifo' 'CPUSchedulingPriority=80' 'LimitMEMLOCK=infinity' \
+              'CPUAffinity=1' 'Restart=on-failure' 'RestartSec=2s' \
+              'BindsTo=sys-subsystem-net-devices-can0.device' \
+              'Requires=excavator-can@can0.service' \
+              "ExecStart=$bindir/excavator-fw --config $confdir/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
+              'RestartPreventExitStatus=2'; do
+    if grep -qxF -- "$line" "$unit"; then pass "excavator-fw.service: $line"; else fail "excavator-fw.service lacks '$line'"; fi
+  done
+  if grep -q '@[A-Z_]*@' "$unit" "$can_unit"; then fail "unsubstituted @VARIABLE@ in a unit"; fi
+fi
+if [ -f "$can_unit" ]; then
+  if grep -q -- 'link set %i type can bitrate 1000000 restart-ms 100$' "$can_unit"; then
+    pass "excavator-can@.service: bitrate 1000000 restart-ms 100"
+  else
+    fail "excavator-can@.service: no 'type can bitrate 1000000 restart-ms 100'"
+  fi
+fi
+
+# systemd-analyze verify: parses the units and their dependencies. ExecStart must name an existing
+# executable, so verify against the staged tree (--root) when this systemd supports it.
+if command -v systemd-analyze >/dev/null 2>&1 && [ -f "$unit" ]; then
+  verify_dir=$(mktemp -d "${TMPDIR:-/tmp}/exc-verify.XXXXXX")
+  cp "$unit" "$can_unit" "$verify_dir/"
+  # ExecStart points into the staged tree for the check only.
+  sed -i "s|^ExecStart=$bindir/excavator-fw|ExecStart=$stage$bindir/excavator-fw|" "$verify_dir/excavator-fw.service"
+  if [ $have_fw = 0 ]; then
+    sed -i "s|^ExecStart=.*|ExecStart=/bin/true|" "$verify_dir/excavator-fw.service"
+  fi
+  ln -s excavator-can@.service "$verify_dir/excavator-can@can0.service"
+  # verify exits 0 on directives it ignores (unknown keys, bad values), so its output counts too:
+  # any line about our units fails; lines about the host's own units (a container) do not.
+  rc=0
+  out=$(SYSTEMD_UNIT_PATH="$verify_dir:" systemd-analyze verify --man=no \
+          "$verify_dir/excavator-fw.service" "$verify_dir/excavator-can@can0.service" 2>&1) || rc=$?
+  ours=$(printf '%s\n' "$out" | grep -E 'excavator' || true)
+  if [ -n "$ours" ]; then
+    printf '%s\n' "$ours"
+    fail "systemd-analyze verify: problems in our units (exit $rc)"
+  elif [ $rc -ne 0 ]; then
+    printf '%s\n' "$out"
+    fail "systemd-analyze verify exited $rc"
+  else
+    pass "systemd-analyze verify${out:+ (host messages only: $(printf '%s' "$out" | head -c 200))}"
+  fi
+  rm -rf "$verify_dir"
+else
+  echo "SKIP: systemd-analyze not available; units not verified (install systemd to check them)"
+fi
+
+# The installed configuration files load and validate.
+fw=$stage$bindir/excavator-fw
+if [ $have_fw = 1 ] && $emulator "$fw" --help 2>&1 | grep -q -- '--check-config'; then
+  for file in excavator-fw.toml paper.toml tuned.toml; do
+    if out=$($emulator "$fw" --config "$stage$confdir/$file" --check-config 2>&1); then
+      pass "excavator-fw --config $file --check-config"
+    else
+      printf '%s\n' "$out"
+      fail "excavator-fw refuses the installed $file"
+    fi
+  done
+else
+  echo "note: excavator-fw has no --check-config; installed configurations not loaded"
+fi
+
+if [ $failures -ne 0 ]; then
+  echo "$failures check(s) failed"
+  exit 1
+fi
+echo "install layout: all checks passed"
