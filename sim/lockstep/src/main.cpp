@@ -25,7 +25,7 @@ constexpr const char* kUsage =
     "                     [--controller adaptive-paper|adaptive|adaptive-lockstep|pd|"
     "computed-torque|all]\n"
     "                     [--cycles N] [--out DIR] [--no-soil] [--alpha A2,A3,A4]\n"
-    "                     [--csv-every N] [--no-plot]\n"
+    "                     [--csv-every N] [--substep S] [--no-plot]\n"
     "  --case        the paper's case (default all)\n"
     "  --controller  control law (default all); adaptive-lockstep is the adaptive law re-tuned\n"
     "                on this plant (docs/controller.md, \"Lockstep tuning\")\n"
@@ -35,6 +35,7 @@ constexpr const char* kUsage =
     "  --no-soil     no soil load while digging\n"
     "  --alpha       plant COM angles alpha2,alpha3,alpha4 [rad] (absolute, every case)\n"
     "  --csv-every   write every N-th 1 ms cycle to the CSV files (default 10; metrics use all)\n"
+    "  --substep     plant RK4 substep bound [s] (default 5e-4: 2 substeps per 1 ms cycle)\n"
     "  --no-plot     do not run sim/lockstep/plot_results.py afterwards\n";
 
 struct Arguments {
@@ -46,6 +47,7 @@ struct Arguments {
   bool soil = true;
   std::optional<std::array<double, 3>> alpha;
   std::uint32_t csv_every = 10;
+  double substep_s = 5.0e-4;
   bool plot = true;
 };
 
@@ -139,6 +141,14 @@ std::string parse(int argc, char** argv, Arguments& args) {
           args.csv_every > 100000) {
         return "--csv-every must be an integer in [1, 100000]";
       }
+    } else if (arg == "--substep") {
+      const char* v = value();
+      char* end = nullptr;
+      args.substep_s = v == nullptr ? 0.0 : std::strtod(v, &end);
+      if (v == nullptr || end == v || *end != '\0' || !(args.substep_s >= 1e-6) ||
+          !(args.substep_s <= 1e-3)) {
+        return "--substep must be a number in [1e-6, 1e-3] s";
+      }
     } else if (arg == "--out") {
       const char* v = value();
       if (v == nullptr || v[0] == '\0')
@@ -231,6 +241,7 @@ int main(int argc, char** argv) {
       options.soil = args.soil;
       options.com_angle_rad = args.alpha;
       options.record_every = args.csv_every;
+      options.max_substep_s = args.substep_s;
       if (const std::string error = exc::sim::validate(options); !error.empty()) {
         std::fprintf(stderr, "excavator-sim: %s\n", error.c_str());
         return 2;
@@ -276,6 +287,7 @@ int main(int argc, char** argv) {
   }
   written.insert(written.begin(), json_path);
 
+  std::fflush(stdout);
   if (args.plot) {
     const char* python = "/usr/bin/python3";
     if (::access(python, X_OK) != 0 || run_program({python, "-c", "import matplotlib"}) != 0) {

@@ -2,6 +2,7 @@
 // study in docs/controller.md ("Lockstep tuning"). Not a test; prints one line per case.
 //   lockstep_tuning [--case N|all] [--gmax G] [--est W] [--m M1,M2,M3] [--kpm K] [--ups U]
 //                   [--eta-scale S] [--controller NAME] [--alpha A2,A3,A4] [--no-soil]
+//                   [--substep S]
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -30,6 +31,7 @@ int main(int argc, char** argv) {
   std::optional<std::array<double, 3>> alpha;
   std::string controller = "adaptive";
   bool soil = true;
+  double substep_s = 1.0e-4;
   for (int i = 1; i + 1 < argc || (i < argc && std::string_view(argv[i]) == "--no-soil"); ++i) {
     const std::string_view arg = argv[i];
     if (arg == "--no-soil") {
@@ -52,6 +54,8 @@ int main(int argc, char** argv) {
       config.upsilon_1_s = parse3(v);
     } else if (arg == "--eta-scale") {
       eta_scale = std::atof(v);
+    } else if (arg == "--substep") {
+      substep_s = std::atof(v);
     } else if (arg == "--controller") {
       controller = v;
     } else if (arg == "--alpha") {
@@ -72,6 +76,7 @@ int main(int argc, char** argv) {
     options.estimator_bandwidth_rad_s = est;
     options.com_angle_rad = alpha;
     options.soil = soil;
+    options.max_substep_s = substep_s;
     if (const std::string error = exc::sim::validate(options); !error.empty()) {
       std::fprintf(stderr, "%s\n", error.c_str());
       return 2;
@@ -99,7 +104,8 @@ int main(int argc, char** argv) {
       for (std::size_t j = 0; j < 3; ++j) {
         if (std::abs(row.torque_Nm[j]) >= 0.999 * kLimits[j]) {
           ++saturated[j];
-          if (first_saturated_s[j] < 0) first_saturated_s[j] = row.t_s;
+          if (first_saturated_s[j] < 0)
+            first_saturated_s[j] = row.t_s;
         }
       }
     }

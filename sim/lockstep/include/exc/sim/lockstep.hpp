@@ -65,7 +65,9 @@ struct LockstepOptions {
   /// Override of the executive's estimator bandwidth [rad/s] (tuning studies). Unset: the shipped
   /// EstimatorConfig, except kLockstepTunedEstimatorBandwidth_rad_s for "adaptive-lockstep".
   std::optional<double> estimator_bandwidth_rad_s;
-  double max_substep_s = 1.0e-4;  ///< plant RK4 substep bound [s]
+  /// Plant RK4 substep bound [s]. 0.5 ms (2 substeps per cycle) gives the same errors as the
+  /// plant's 0.1 ms default to within 3 % (docs/results.md, "Integrator step") at 5× the speed.
+  double max_substep_s = 5.0e-4;
   /// Keep every n-th RUN cycle in the series (1: all; 0: none). Metrics always use every cycle.
   std::uint32_t record_every = 1;
   /// Cycles allowed from power-up to READY before the run counts as failed.
