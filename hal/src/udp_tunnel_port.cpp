@@ -292,7 +292,7 @@ bool UdpTunnelPort::accept_datagram(std::span<const std::uint8_t> datagram,
       if (datagram.size() - offset < length) {
         return reject(tunnel_.rejected_truncated);
       }
-      std::memcpy(frame.data.data(), &datagram[offset], length);
+      std::memcpy(frame.data.data(), datagram.data() + offset, length);
       offset += length;
     }
     frame.timestamp_ns = timestamp_ns;
@@ -495,7 +495,7 @@ ParsedDatagram parse_datagram(std::span<const std::uint8_t> datagram,
       if (datagram.size() - offset < length) {
         return reject(DatagramReject::Truncated);
       }
-      std::memcpy(frame.data.data(), &datagram[offset], length);
+      std::memcpy(frame.data.data(), datagram.data() + offset, length);
       offset += length;
     }
     if (result.frame_count < out.size()) {
