@@ -12,12 +12,13 @@ set(CPACK_PACKAGE_CONTACT "Excavator arm controller maintainers <maintainers@exc
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
     "Robust adaptive excavator arm controller firmware (1 kHz, CANopen on SocketCAN)")
-set(CPACK_PACKAGE_DESCRIPTION
-    "excavator-fw runs the robust adaptive controller of an excavator arm (boom, stick, bucket) at
- 1 kHz on a Linux ECU, talking CANopen to three absolute encoders and three proportional valves over
- SocketCAN, under a safety supervisor that keeps the valves at hold outside RUN. excavator-plant is
- the software plant node for bench tests over the UDP tunnel. Configuration in /etc/excavator,
- systemd units excavator-fw.service and excavator-can@.service.")
+string(CONCAT CPACK_PACKAGE_DESCRIPTION
+  "excavator-fw runs the robust adaptive controller of an excavator arm (boom, stick, bucket) "
+  "at 1 kHz on a Linux ECU, talking CANopen to three absolute encoders and three proportional "
+  "valves over SocketCAN, under a safety supervisor that keeps the valves at hold outside RUN. "
+  "excavator-plant is the software plant node for bench tests over the UDP tunnel. "
+  "Configuration in /etc/excavator, systemd units excavator-fw.service and "
+  "excavator-can@.service.")
 set(CPACK_GENERATOR DEB)
 # Install into a staging DESTDIR with the final prefix, so that absolute destinations (/etc) stay
 # inside the package and never touch the build machine.
@@ -43,10 +44,11 @@ set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # excavator-arm-controller_0.1.0_arm64.
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 # dpkg-shlibdeps cannot see a cross target's libraries on the build machine, so the run-time
-# dependencies are stated: glibc and libstdc++ of Debian 12 (the cross toolchain's), ip(8) for the
-# CAN set-up unit, systemd for the units. can-utils for the bring-up checks.
+# dependencies are stated from the binaries' symbol versions (aarch64-linux-gnu-objdump -T with
+# Debian 12's cross g++ 12: GLIBC_2.34, GLIBCXX_3.4.29 = libstdc++ of GCC 11, GCC_3.0), plus ip(8)
+# for the CAN set-up unit and systemd for the units; can-utils for the bring-up checks.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS OFF)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.34), libstdc++6 (>= 12), libgcc-s1, iproute2, systemd")
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "libc6 (>= 2.34), libstdc++6 (>= 11), libgcc-s1, iproute2, systemd")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "can-utils")
 set(CPACK_DEBIAN_PACKAGE_SUGGESTS "rt-tests, linux-image-rt-${EXC_DEB_ARCH}")
 
