@@ -6,7 +6,7 @@ injects its fault, and asserts on the JSON telemetry both programs write at exit
 what they measured are in docs/hil.md.
 
 Usage: hil_test.py SCENARIO --fw PATH --plant PATH [--sim PATH] [--port-base N] [--uml-run PATH]
-Scenarios: tracking, plant-killed, fw-killed, garbage, sigterm, uml
+Scenarios: tracking, plant-killed, fw-killed, garbage, sigterm, heartbeat-stop, uml
 """
 import argparse
 import json
@@ -24,11 +24,13 @@ import time
 FAILURES = []
 
 # Supervisor thresholds for this shared 2-core VM (docs/hil.md, "Test bounds"): the VM stalls a
-# process for up to ~10 ms now and then whatever its priority (measured: firmware wake-up latency
-# max 10.5 ms, plant catch-up up to 10 steps), so the shipped 5-cycle encoder-missing bound and the
-# 10-per-second overrun-storm bound would trip without any fault in the programs. The shipped values
-# are tested in lockstep and by the supervisor's unit tests.
-ENCODER_MISSING_MAX = 25
+# process now and then whatever its priority (measured: firmware wake-up latency up to 10.5 ms; the
+# plant, at SCHED_FIFO, once not scheduled for 26 ms while the firmware ran), so the shipped
+# 5-cycle encoder-missing bound and the 10-per-second overrun-storm bound would trip without any
+# fault in the programs. 100 cycles stays well below the 300 ms heartbeat timeout, so a dead plant
+# is still caught by the encoder monitor first. The shipped values are tested in lockstep and by
+# the supervisor's unit tests.
+ENCODER_MISSING_MAX = 100
 OVERRUN_STORM_MAX = 200
 
 
@@ -120,6 +122,8 @@ def scenario_tracking(args, workdir):
     check(rc == 0, f"firmware exit status 0 (got {rc})")
     fw = load(pair.fw_json)
     print_summary(fw)
+    plant = load(pair.plant_json)
+    print(f"  plant: longest stall {plant['max_catch_up_steps']} ms (steps integrated at once)")
     tracking = fw["tracking"]
     window = fw["tracking_after_first_cycle"]
     check(tracking["trajectory_done"], "the whole trajectory ran in RUN")
@@ -270,6 +274,35 @@ def scenario_sigterm(args, workdir):
         check(not joint["last_hold_timeout"], f"{joint['name']}: hold was commanded, not a timeout")
 
 
+def scenario_heartbeat_stop(args, workdir):
+    """The plant's six nodes stop their heartbeats at 3 s (PDOs continue): the firmware faults
+    HeartbeatLost once the age passes 3 x 100 ms after the oldest last heartbeat that
+    was sent, i.e. 200..300 ms after the stop (the six nodes are staggered over the period)."""
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "30", "--stop-heartbeat-at", "3.0"],
+                fw_extra=["--duration-s", "4.5"])
+    pair.start()
+    rc = pair.wait(pair.fw, 15)
+    pair.plant.send_signal(signal.SIGTERM)
+    pair.stop_all()
+    check(rc == 0, f"firmware exit status 0 (got {rc})")
+    fw = load(pair.fw_json)
+    plant = load(pair.plant_json)
+    print_summary(fw)
+    first = fw["supervisor"]["first_fault"]
+    check(first["valid"] and first["fault"] == "heartbeat_lost",
+          f"first fault heartbeat_lost (got {first['fault']})")
+    stop_ns = plant["start_monotonic_ns"] + 3_000_000_000
+    reaction_ms = (first["monotonic_ns"] - stop_ns) * 1e-6
+    print(f"  heartbeats stopped; HeartbeatLost {reaction_ms:.1f} ms later")
+    # Fault when the age passes 300 ms; the six nodes are staggered over the 100 ms period, so
+    # the oldest last heartbeat is up to 100 ms before the stop: reaction in [200, 300] ms, plus
+    # the firmware's detection latency (a cycle) and the shared machine's noise (50 ms allowed).
+    check(195.0 <= reaction_ms <= 350.0,
+          f"reaction {reaction_ms:.1f} ms within [195, 350] ms (3 x 100 ms after the oldest last "
+          "heartbeat, which is up to 100 ms before the stop; +50 ms noise)")
+    check(fw["supervisor"]["track_cycles_after_fault"] == 0, "only Hold after the fault")
+
+
 # --------------------------------------------------------------------------------------------
 def parse_candump(path):
     """candump -L lines: (timestamp) interface id#data."""
@@ -380,7 +413,7 @@ def scenario_uml(args, workdir):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", choices=["tracking", "plant-killed", "fw-killed", "garbage",
-                                             "sigterm", "uml"])
+                                             "sigterm", "heartbeat-stop", "uml"])
     parser.add_argument("--fw", required=True)
     parser.add_argument("--plant", required=True)
     parser.add_argument("--sim")
@@ -393,7 +426,8 @@ def main():
     print(f"hil {args.scenario}: work folder {workdir}", flush=True)
     scenario = {"tracking": scenario_tracking, "plant-killed": scenario_plant_killed,
                 "fw-killed": scenario_fw_killed, "garbage": scenario_garbage,
-                "sigterm": scenario_sigterm, "uml": scenario_uml}[args.scenario]
+                "sigterm": scenario_sigterm, "heartbeat-stop": scenario_heartbeat_stop,
+                "uml": scenario_uml}[args.scenario]
     scenario(args, workdir)
     if FAILURES:
         print(f"hil {args.scenario}: {len(FAILURES)} check(s) failed (files kept in {workdir})")

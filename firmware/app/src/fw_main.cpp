@@ -65,6 +65,8 @@ struct Statistics {
   std::int64_t last_complete_cycle = -1;
   std::int64_t fault_cycle = -1;
   double fault_t_s = -1.0;
+  std::int64_t fault_monotonic_ns =
+      0;  // CLOCK_MONOTONIC of that cycle (comparable across programs)
   std::int64_t stop_cycle = -1;
   std::uint64_t track_cycles_after_fault = 0;  // cycles that sent Track after the first fault
   std::uint64_t hold_cycles_sent = 0;
@@ -199,10 +201,12 @@ void write_telemetry(const std::string& path, const exc::fw::AppOptions& options
   const std::string_view first_name = first.valid ? exc::fw::to_string(first.fault) : "";
   std::fprintf(out,
                "    \"first_fault\": {\"valid\": %s, \"fault\": \"%.*s\", \"subject\": %u, "
-               "\"index\": %u, \"detail\": %u, \"t_s\": %.6f, \"cycle\": %lld},\n",
+               "\"index\": %u, \"detail\": %u, \"t_s\": %.6f, \"monotonic_ns\": %lld, "
+               "\"cycle\": %lld},\n",
                first.valid ? "true" : "false", static_cast<int>(first_name.size()),
                first_name.data(), static_cast<unsigned>(first.subject),
                static_cast<unsigned>(first.index), first.detail, stats.fault_t_s,
+               static_cast<long long>(stats.fault_monotonic_ns),
                static_cast<long long>(stats.fault_cycle));
   std::fprintf(out,
                "    \"last_complete_cycle\": %lld, \"stop_cycle\": %lld, \"hold_cycles_sent\": "
@@ -432,6 +436,7 @@ int main(int argc, char** argv) {
     if (record.latched_faults != 0 && stats->fault_cycle < 0) {
       stats->fault_cycle = static_cast<std::int64_t>(record.cycle);
       stats->fault_t_s = seconds_since_start(record.cycle_start_ns);
+      stats->fault_monotonic_ns = record.cycle_start_ns;
     }
     if (stats->fault_cycle >= 0 && record.command_mode == exc::fw::CommandMode::Track) {
       ++stats->track_cycles_after_fault;

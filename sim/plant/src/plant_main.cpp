@@ -273,7 +273,7 @@ Vec3 brake_torque(const exc::sim::ArmPlant& plant, const Vec3& free_torque,
   return tau + select * x;
 }
 
-void write_json(const Options& options, const exc::sim::ArmPlant& plant,
+void write_json(std::int64_t start_ns, const Options& options, const exc::sim::ArmPlant& plant,
                 const exc::hal::PlantBus& bus, const exc::sim::FaultInjectingPort& port,
                 const std::array<JointHold, 3>& holds, double end_t_s, std::uint64_t steps,
                 std::uint64_t max_catch_up, double max_catch_up_t_s, int signal_number) {
@@ -294,6 +294,7 @@ void write_json(const Options& options, const exc::sim::ArmPlant& plant,
                "  \"max_catch_up_t_s\": %.6f,\n",
                end_t_s, static_cast<unsigned long long>(steps),
                static_cast<unsigned long long>(max_catch_up), max_catch_up_t_s);
+  std::fprintf(out, "  \"start_monotonic_ns\": %lld,\n", static_cast<long long>(start_ns));
   std::fprintf(out, "  \"signal\": %d,\n  \"syncs_answered\": %llu,\n", signal_number,
                static_cast<unsigned long long>(bus.syncs_answered()));
   const auto counters = port.counters();
@@ -580,8 +581,8 @@ int main(int argc, char** argv) {
 
   const double end_t_s = plant_time_s(clock.now_ns());
   const int signal_number = g_stop.load(std::memory_order_relaxed);
-  write_json(options, plant, bus, port, holds, end_t_s, steps, max_catch_up, max_catch_up_t_s,
-             signal_number);
+  write_json(start_ns, options, plant, bus, port, holds, end_t_s, steps, max_catch_up,
+             max_catch_up_t_s, signal_number);
   if (!options.log_path.empty()) {
     write_log(options.log_path, log);
   }

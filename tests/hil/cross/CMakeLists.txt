@@ -1,0 +1,14 @@
+# Cross HIL test (label hil): the cross-built aarch64 excavator-fw under qemu-aarch64 against this
+# build's excavator-plant over the UDP tunnel on 127.0.0.1 (docs/deploy.md, section 10). The
+# aarch64 firmware comes from EXC_CROSS_FW (default build/aarch64, made by
+# `toolchain/dev cross aarch64`); without it the test reports SKIP (exit 77).
+if(NOT CMAKE_CROSSCOMPILING AND TARGET excavator-plant)
+  set(EXC_CROSS_FW ${PROJECT_SOURCE_DIR}/build/aarch64/firmware/excavator-fw
+      CACHE FILEPATH "cross-built aarch64 excavator-fw for the cross HIL test")
+  add_test(NAME hil.cross_aarch64_fw
+           COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cross_hil_test.py
+                   --fw ${EXC_CROSS_FW} --plant $<TARGET_FILE:excavator-plant>
+                   --rate-hz 250 --duration-s 8 --port-base 47510)
+  set_tests_properties(hil.cross_aarch64_fw PROPERTIES LABELS hil TIMEOUT 120
+                       SKIP_RETURN_CODE 77)
+endif()

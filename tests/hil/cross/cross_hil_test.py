@@ -1,0 +1,152 @@
+#!/usr/bin/env python3
+"""Cross HIL test: the cross-built aarch64 excavator-fw, run under qemu-aarch64 (user mode), against
+the host's excavator-plant over the UDP tunnel on 127.0.0.1 (docs/deploy.md, section 10).
+
+It shows that the binary that goes into the Debian package runs the whole protocol and control loop:
+boot-up heartbeats, NMT start, READY, RUN, and tracks the digging cycle within the supervisor's
+bound. qemu-user translates the ARM code on the host; on a loaded 2-core build machine it may not
+sustain 1 kHz, so the rate is a parameter (--rate-hz, default 250) and the assertions are about
+function (states, tracking within the bound, no fault), never timing.
+
+Exit status: 0 pass, 1 fail, 77 skipped (no cross-built firmware or no qemu-aarch64).
+"""
+import argparse
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+FAILURES = []
+
+
+def check(condition, message):
+    print(f"  [{'ok  ' if condition else 'FAIL'}] {message}", flush=True)
+    if not condition:
+        FAILURES.append(message)
+
+
+def tail(path, lines=12):
+    with open(path, encoding="utf-8", errors="replace") as handle:
+        text = handle.read().strip().splitlines()
+    return "\n".join("    " + line for line in text[-lines:])
+
+
+def build_shim(args, workdir):
+    """The setsockopt shim for qemu-user (qemu_sockopt_shim.c), built with the cross compiler."""
+    source = os.path.join(os.path.dirname(os.path.abspath(__file__)), "qemu_sockopt_shim.c")
+    compiler = shutil.which(args.cross_cc)
+    if compiler is None:
+        print(f"  note: {args.cross_cc} not found; running without the setsockopt shim")
+        return None
+    shim = os.path.join(workdir, "qemu_sockopt_shim.so")
+    subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-o", shim,
+                    source, "-ldl"], check=True)
+    return shim
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fw", required=True, help="cross-built excavator-fw (aarch64)")
+    parser.add_argument("--plant", required=True, help="host excavator-plant")
+    parser.add_argument("--qemu", default="qemu-aarch64")
+    parser.add_argument("--sysroot", default="/usr/aarch64-linux-gnu")
+    parser.add_argument("--cross-cc", default="aarch64-linux-gnu-gcc")
+    parser.add_argument("--config", help="configuration file for the firmware (--config)")
+    parser.add_argument("--rate-hz", type=float, default=250.0)
+    parser.add_argument("--duration-s", type=float, default=8.0)
+    parser.add_argument("--port-base", type=int, default=47510)
+    args = parser.parse_args()
+
+    qemu = shutil.which(args.qemu)
+    if not os.path.isfile(args.fw) or qemu is None:
+        print(f"SKIP: needs the cross-built firmware {args.fw} (toolchain/dev cross aarch64) and "
+              f"{args.qemu} (package qemu-user)")
+        return 77
+    machine = subprocess.run(["file", "-b", args.fw], capture_output=True, text=True).stdout \
+        if shutil.which("file") else ""
+    print(f"  firmware binary: {args.fw}: {machine.strip() or '(file(1) not installed)'}")
+    if machine and "aarch64" not in machine and "ARM aarch64" not in machine:
+        check(False, "the firmware under test is an aarch64 binary")
+        return 1
+
+    workdir = tempfile.mkdtemp(prefix="exc-cross-hil.")
+    fw_json = os.path.join(workdir, "fw.json")
+    plant_json = os.path.join(workdir, "plant.json")
+    fw_port, plant_port = args.port_base, args.port_base + 1
+    plant_cmd = [args.plant, "--bus", f"udp:{plant_port}:{fw_port}", "--case", "2",
+                 "--telemetry", plant_json, "--no-rt", "--duration-s", str(args.duration_s + 20)]
+    fw_cmd = [qemu, "-L", args.sysroot]
+    shim = build_shim(args, workdir)
+    if shim:
+        fw_cmd += ["-E", f"LD_PRELOAD={shim}"]
+    fw_cmd.append(args.fw)
+    if args.config:
+        fw_cmd += ["--config", args.config]
+    # Generous supervisor limits for missed encoder samples and overruns: a qemu-translated
+    # program on a shared 2-core machine misses deadlines that an ECU does not (docs/hil.md).
+    fw_cmd += ["--bus", f"udp:{fw_port}:{plant_port}", "--controller", "adaptive",
+               "--rate-hz", f"{args.rate_hz:g}", "--duration-s", f"{args.duration_s:g}",
+               "--no-rt", "--telemetry", fw_json,
+               "--encoder-missing-max", "50", "--overrun-storm-max", "500"]
+    print("  plant:", " ".join(plant_cmd), flush=True)
+    print("  fw:   ", " ".join(fw_cmd), flush=True)
+    with open(os.path.join(workdir, "plant.err"), "w", encoding="utf-8") as plant_log, \
+            open(os.path.join(workdir, "fw.err"), "w", encoding="utf-8") as fw_log:
+        plant = subprocess.Popen(plant_cmd, stdout=plant_log, stderr=subprocess.STDOUT)
+        time.sleep(0.3)  # the plant's port is bound before the first SYNC
+        fw = subprocess.Popen(fw_cmd, stdout=fw_log, stderr=subprocess.STDOUT)
+        try:
+            rc = fw.wait(timeout=args.duration_s + 60)
+        except subprocess.TimeoutExpired:
+            fw.kill()
+            rc = fw.wait()
+        if plant.poll() is None:
+            plant.send_signal(signal.SIGTERM)
+        try:
+            plant.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            plant.kill()
+            plant.wait()
+    print("  --- fw.err ---\n" + tail(os.path.join(workdir, "fw.err")))
+    print("  --- plant.err ---\n" + tail(os.path.join(workdir, "plant.err")))
+
+    check(rc == 0, f"firmware under qemu exited with status 0 (got {rc})")
+    if not os.path.isfile(fw_json):
+        check(False, "firmware wrote its telemetry")
+        return 1
+    with open(fw_json, encoding="utf-8") as handle:
+        telemetry = json.load(handle)
+    tracking = telemetry["tracking"]
+    supervisor = telemetry["supervisor"]
+    print(f"  firmware: {telemetry['cycles']} cycles at {telemetry['rate_hz']:.0f} Hz, overruns "
+          f"{telemetry['overruns']}, incomplete {telemetry['executive']['incomplete_cycles']}, "
+          f"RUN cycles {tracking['run_cycles']} from t = {tracking['run_start_s']:.3f} s, "
+          f"max |e| {tracking['max_abs_error_rad']} rad, rms {tracking['rms_error_rad']} rad, "
+          f"faults {supervisor['faults_seen']}, final {supervisor['final_state']}")
+    expected_cycles = args.rate_hz * args.duration_s
+    check(telemetry["cycles"] >= 0.8 * expected_cycles,
+          f"ran >= 80% of {expected_cycles:.0f} cycles ({telemetry['cycles']})")
+    check(tracking["run_cycles"] > 0 and tracking["run_start_s"] >= 0.0,
+          f"reached RUN (after {tracking['run_start_s']:.3f} s)")
+    check(tracking["run_cycles"] >= 0.5 * expected_cycles,
+          f"in RUN for at least half of the run ({tracking['run_cycles']} cycles)")
+    check(supervisor["faults_seen"] == [], "no supervisor fault")
+    check(supervisor["final_state"] == "STOPPED", "clean stop at the end of --duration-s")
+    # Tracking: within the supervisor's tracking bound (0.15, 0.15, 0.20 rad) with margin.
+    bounds = (0.10, 0.10, 0.15)
+    for j, name in enumerate(("boom", "stick", "bucket")):
+        error = tracking["max_abs_error_rad"][j]
+        check(error < bounds[j], f"{name} tracks: max |e| {error:.4f} rad < {bounds[j]} rad")
+    if not FAILURES:
+        shutil.rmtree(workdir, ignore_errors=True)
+    else:
+        print(f"  files kept in {workdir}")
+    return 1 if FAILURES else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
