@@ -30,7 +30,7 @@ GROUPS = [
     # bench_hal's cycle is the bus traffic of one cycle only (codecs + MemoryBus, no law, no plant).
     ("bus cycle", r"^BM_LockstepCycleOverMemoryBus$"),
     ("lockstep cycle", r"Lockstep.*Cycle|Cycle.*Lockstep"),
-    ("lockstep run", r"Lockstep"),
+    ("lockstep run", r"^BM_Full\d+sRun|Lockstep.*Run"),
 ]
 
 
@@ -121,17 +121,22 @@ def derived(rows):
         if e["group"] == "lockstep run" and "median_ns" in e:
             sim_s = next((e[k] for k in ("simulated_s", "sim_s", "simulated_seconds") if k in e),
                          None)
+            m = re.search(r"(\d+(?:\.\d+)?) s simulated", e.get("label", ""))
+            if sim_s is None and m:
+                sim_s = float(m.group(1))
             if sim_s:
                 factor = sim_s * 1e9 / e["median_ns"]
                 factor_cpu = sim_s * 1e9 / e.get("median_cpu_ns", e["median_ns"])
-                out["lockstep real-time factor (%s)" % e["name"]] = {
+                out["lockstep real-time factor, %s [%s]" % (
+                    re.sub(r"/iterations:\d+", "", e["name"]), e.get("label", ""))] = {
                     "factor": factor, "factor_cpu": factor_cpu, "target": 1000.0,
                     "met": factor >= 1000.0}
     for e in rows:
         if e["group"] == "lockstep cycle" and "median_ns" in e:
             factor = PERIOD_NS / e["median_ns"]
             factor_cpu = PERIOD_NS / e.get("median_cpu_ns", e["median_ns"])
-            out["lockstep real-time factor (%s, 1 ms per cycle)" % e["name"]] = {
+            out["lockstep real-time factor, 1 ms / %s [%s]" % (e["name"],
+                                                                   e.get("label", ""))] = {
                 "factor": factor, "factor_cpu": factor_cpu, "target": 1000.0,
                 "met": factor >= 1000.0}
     return out
@@ -162,8 +167,9 @@ def main(argv):
     d = derived(rows)
     for key, v in d.items():
         if "factor" in v:
-            print("%-79s %10.0fx %10.0fx  target >= %.0fx (real time): %s" % (
-                key, v["factor_cpu"], v["factor"], v["target"], "met" if v["met"] else "MISSED"))
+            print("%-79s %10.0fx %10.0fx  target >= %.0fx (real): %s" % (
+                key[:79], v["factor_cpu"], v["factor"], v["target"],
+                "met" if v["met"] else "MISSED"))
         else:
             print("%-79s %11s %11s %16.4f %9.4f%s" % (
                 key, fmt_ns(v["median_cpu_ns"]), fmt_ns(v["median_ns"]),
