@@ -7,10 +7,10 @@ exc_target_defaults(exc_fw_app)
 target_link_libraries(exc_firmware INTERFACE exc_fw_app)
 
 if(TARGET exc_fw_executive)
-  add_executable(excavator-fw src/fw_main.cpp)
+  add_executable(excavator-fw src/fw_main.cpp src/allocation_probe.cpp)
   exc_target_defaults(excavator-fw)
   target_link_libraries(excavator-fw PRIVATE exc_fw_app exc_fw_executive exc_fw_supervisor
-                                             exc_fw_control exc::hal)
+                                             exc_fw_control exc::hal exc_fw_config)
   set_target_properties(excavator-fw PROPERTIES RUNTIME_OUTPUT_DIRECTORY
                                                 ${PROJECT_BINARY_DIR}/firmware)
 endif()

@@ -27,3 +27,6 @@ if(TARGET excavator-fw AND TARGET excavator-plant)
             --uml-run ${PROJECT_SOURCE_DIR}/tests/uml/uml-run.sh --uml-rate-hz 10)
   set_tests_properties(uml.hil_vcan PROPERTIES LABELS uml TIMEOUT 150)
 endif()
+
+# --- cross ---
+add_subdirectory(cross)

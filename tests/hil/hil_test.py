@@ -127,6 +127,8 @@ def scenario_tracking(args, workdir):
     tracking = fw["tracking"]
     window = fw["tracking_after_first_cycle"]
     check(tracking["trajectory_done"], "the whole trajectory ran in RUN")
+    check(fw["loop_heap_allocations"] == 0,
+          f"no heap allocation in the real-time loop (got {fw['loop_heap_allocations']})")
     check(fw["supervisor"]["faults_seen"] == [], "no supervisor fault")
     check(fw["supervisor"]["final_state"] == "STOPPED", "final state STOPPED")
     expected_cycles = 12.0 * 1000 * (cycles - 1)
@@ -265,6 +267,8 @@ def scenario_sigterm(args, workdir):
     fw = load(pair.fw_json)
     print_summary(fw)
     check(fw["signal"] == signal.SIGTERM, "telemetry records SIGTERM")
+    check(fw["loop_heap_allocations"] == 0,
+          f"no heap allocation in the real-time loop (got {fw['loop_heap_allocations']})")
     check(fw["supervisor"]["final_state"] == "STOPPED", "final state STOPPED")
     check(fw["supervisor"]["hold_cycles_sent"] == 5, "5 hold cycles sent")
     check(fw["tracking"]["run_cycles"] > 1000, "was in RUN before the signal")

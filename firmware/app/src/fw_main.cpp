@@ -15,7 +15,9 @@
 #include <string>
 #include <vector>
 
+#include "allocation_probe.hpp"
 #include "exc/fw/app_options.hpp"
+#include "exc/fw/config.hpp"
 #include "exc/fw/control_laws.hpp"
 #include "exc/fw/executive.hpp"
 #include "exc/fw/realtime.hpp"
@@ -71,6 +73,8 @@ struct Statistics {
   std::uint64_t track_cycles_after_fault = 0;  // cycles that sent Track after the first fault
   std::uint64_t hold_cycles_sent = 0;
   std::uint64_t csv_rows_dropped = 0;
+  std::uint64_t loop_heap_allocations = 0;     // operator new calls between loop start and end
+  std::uint64_t startup_heap_allocations = 0;  // before the loop (shows the probe counts)
 };
 
 void json_histogram(std::FILE* out, const char* name, const MicrosecondHistogram& h,
@@ -246,6 +250,9 @@ void write_telemetry(const std::string& path, const exc::fw::AppOptions& options
       executive.trajectory().lead_in_time_s() + executive.trajectory().config().cycle_time_s,
       stats.window_max_abs_error_rad[0], stats.window_max_abs_error_rad[1],
       stats.window_max_abs_error_rad[2], window_rms(0), window_rms(1), window_rms(2));
+  std::fprintf(out, "  \"startup_heap_allocations\": %llu,\n  \"loop_heap_allocations\": %llu,\n",
+               static_cast<unsigned long long>(stats.startup_heap_allocations),
+               static_cast<unsigned long long>(stats.loop_heap_allocations));
   std::fprintf(out, "  \"csv_rows_dropped\": %llu,\n  \"signal\": %d\n}\n",
                static_cast<unsigned long long>(stats.csv_rows_dropped), exc::fw::stop_signal());
   std::fclose(out);
@@ -289,13 +296,14 @@ void print_summary(const Statistics& stats, const exc::fw::Executive& executive,
   const auto us = [](std::int64_t ns) { return static_cast<double>(ns) * 1e-3; };
   std::fprintf(stderr,
                "excavator-fw: %llu cycles, %llu overruns (%llu periods skipped), state %.*s, "
-               "%llu frames rejected\n",
+               "%llu frames rejected, %llu heap allocations in the loop\n",
                static_cast<unsigned long long>(stats.cycles),
                static_cast<unsigned long long>(stats.overruns),
                static_cast<unsigned long long>(stats.skipped),
                static_cast<int>(exc::fw::to_string(executive.state()).size()),
                exc::fw::to_string(executive.state()).data(),
-               static_cast<unsigned long long>(bus.rejects().total()));
+               static_cast<unsigned long long>(bus.rejects().total()),
+               static_cast<unsigned long long>(stats.loop_heap_allocations));
   const auto line = [&](const char* name, const MicrosecondHistogram& h) {
     std::fprintf(
         stderr, "  %-19s n=%llu min=%.1f mean=%.1f p50<=%lld p99<=%lld p99.9<=%lld max=%.1f us\n",
@@ -324,12 +332,43 @@ void print_summary(const Statistics& stats, const exc::fw::Executive& executive,
 
 int main(int argc, char** argv) {
   exc::fw::AppOptions options;
-  if (std::string error = exc::fw::parse_command_line(argc, argv, options); !error.empty()) {
+  // --- configuration file (exc_fw_config, docs/deploy.md): --config FILE.toml seeds the options,
+  // the command line overrides them; --check-config validates, prints the result and exits.
+  const exc::fw::ConfigArguments config_arguments = exc::fw::split_config_arguments(argc, argv);
+  if (!config_arguments.error.empty()) {
+    std::fprintf(stderr, "excavator-fw: %s\n", config_arguments.error.c_str());
+    return 2;
+  }
+  const std::string& config_path = config_arguments.config_path;
+  if (!config_path.empty()) {
+    const exc::fw::FirmwareConfigResult file = exc::fw::load_firmware_config(config_path);
+    if (!file.ok()) {
+      std::fprintf(stderr, "excavator-fw: configuration refused:\n%s\n", file.error.c_str());
+      return 2;
+    }
+    options.bus = file.config.bus;
+    options.rate_hz = file.config.rate_hz;
+    options.controller = file.config.controller;
+    options.encoder_deadline_fraction = file.config.encoder_deadline_fraction;
+    options.cycles = file.config.trajectory.cycle_count;
+    options.encoder_missing_cycles_max = file.config.supervisor.encoder_missing_cycles_max;
+    options.overruns_in_window_max = file.config.supervisor.overruns_in_window_max;
+  } else if (config_arguments.check_only) {
+    std::fprintf(stderr, "excavator-fw: --check-config needs --config FILE.toml\n");
+    return 2;
+  }
+  // --- end of the configuration file part
+  if (std::string error = exc::fw::parse_arguments(config_arguments.rest, options);
+      !error.empty()) {
     std::fprintf(stderr, "excavator-fw: %s\n", error.c_str());
     return 2;
   }
   if (options.help) {
     std::fputs(exc::fw::usage().data(), stdout);
+    std::fputs(
+        "  --config FILE.toml     configuration file (docs/deploy.md); flags override it\n"
+        "  --check-config         with --config: validate, print the effective file, exit\n",
+        stdout);
     return 0;
   }
   if (std::string error = exc::fw::validate(options); !error.empty()) {
@@ -337,17 +376,40 @@ int main(int argc, char** argv) {
     return 2;
   }
 
-  std::unique_ptr<exc::fw::ControlLaw> law = exc::fw::make_control_law(options.controller);
+  std::unique_ptr<exc::fw::ControlLaw> law;
+  exc::fw::ExecutiveConfig config;
+  if (!config_path.empty()) {
+    // The file again with the final options as overrides: the law's section follows --controller.
+    exc::fw::ConfigOverrides overrides;
+    overrides.bus = options.bus;
+    overrides.rate_hz = options.rate_hz;
+    overrides.controller = options.controller;
+    overrides.encoder_deadline_fraction = options.encoder_deadline_fraction;
+    overrides.cycle_count = options.cycles;
+    const exc::fw::FirmwareConfigResult file =
+        exc::fw::load_firmware_config(config_path, overrides);
+    if (!file.ok()) {
+      std::fprintf(stderr, "excavator-fw: configuration refused:\n%s\n", file.error.c_str());
+      return 2;
+    }
+    if (config_arguments.check_only) {
+      std::fputs(exc::fw::to_toml(file.config).c_str(), stdout);
+      return 0;
+    }
+    law = exc::fw::make_configured_law(file.config);
+    config = exc::fw::executive_config(file.config);
+  } else {
+    law = exc::fw::make_control_law(options.controller);
+    config.period_ns = static_cast<std::int64_t>(std::llround(1.0e9 / options.rate_hz));
+    config.encoder_deadline_offset_ns = static_cast<std::int64_t>(
+        std::llround(static_cast<double>(config.period_ns) * options.encoder_deadline_fraction));
+    config.trajectory.cycle_count = options.cycles;
+  }
   if (!law) {
     std::fprintf(stderr, "excavator-fw: --controller: '%s' could not be built\n",
                  options.controller.c_str());
     return 2;
   }
-  exc::fw::ExecutiveConfig config;
-  config.period_ns = static_cast<std::int64_t>(std::llround(1.0e9 / options.rate_hz));
-  config.encoder_deadline_offset_ns = static_cast<std::int64_t>(
-      std::llround(static_cast<double>(config.period_ns) * options.encoder_deadline_fraction));
-  config.trajectory.cycle_count = options.cycles;
   config.supervisor.encoder_missing_cycles_max = options.encoder_missing_cycles_max;
   config.supervisor.overruns_in_window_max = options.overruns_in_window_max;
   if (const std::string_view error = exc::fw::validate(config); !error.empty()) {
@@ -404,6 +466,8 @@ int main(int argc, char** argv) {
   std::uint32_t hold_left = options.hold_cycles;
   std::int64_t next_status_ns = start_ns + 1'000'000'000;
   std::int64_t previous_finish_late = 0;
+  const std::uint64_t allocations_before_loop = exc::fw::heap_allocation_count();
+  stats->startup_heap_allocations = allocations_before_loop;
 
   while (true) {
     const exc::fw::WakeUp wake = schedule.wait(clock);
@@ -523,6 +587,7 @@ int main(int argc, char** argv) {
     }
   }
   // --- end of the loop ---
+  stats->loop_heap_allocations = exc::fw::heap_allocation_count() - allocations_before_loop;
   if (live_status) {
     std::fputc('\n', stderr);
   }
