@@ -2,7 +2,7 @@
 // study in docs/controller.md ("Lockstep tuning"). Not a test; prints one line per case.
 //   lockstep_tuning [--case N|all] [--gmax G] [--est W] [--m M1,M2,M3] [--kpm K] [--ups U]
 //                   [--eta-scale S] [--controller NAME] [--alpha A2,A3,A4] [--no-soil]
-//                   [--substep S]
+//                   [--substep S] [--ct-omega W]
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -31,7 +31,8 @@ int main(int argc, char** argv) {
   std::optional<std::array<double, 3>> alpha;
   std::string controller = "adaptive";
   bool soil = true;
-  double substep_s = 1.0e-4;
+  double substep_s = 5.0e-4;
+  double ct_omega = 80.0;
   for (int i = 1; i + 1 < argc || (i < argc && std::string_view(argv[i]) == "--no-soil"); ++i) {
     const std::string_view arg = argv[i];
     if (arg == "--no-soil") {
@@ -54,6 +55,8 @@ int main(int argc, char** argv) {
       config.upsilon_1_s = parse3(v);
     } else if (arg == "--eta-scale") {
       eta_scale = std::atof(v);
+    } else if (arg == "--ct-omega") {
+      ct_omega = std::atof(v);
     } else if (arg == "--substep") {
       substep_s = std::atof(v);
     } else if (arg == "--controller") {
@@ -77,6 +80,10 @@ int main(int argc, char** argv) {
     options.com_angle_rad = alpha;
     options.soil = soil;
     options.max_substep_s = substep_s;
+    options.computed_torque.natural_frequency_rad_s = ct_omega;
+    if (controller == "adaptive-lockstep") {
+      options.adaptive_config.reset();  // the variant as defined, not tuned() with overrides
+    }
     if (const std::string error = exc::sim::validate(options); !error.empty()) {
       std::fprintf(stderr, "%s\n", error.c_str());
       return 2;

@@ -16,8 +16,10 @@ namespace exc::sim {
 
 struct ComputedTorqueConfig {
   /// Closed-loop natural frequency of the linearised error dynamics ë + Kd ė + Kp e = 0 [rad/s];
-  /// Kp = ω², Kd = 2ζω. 30 rad/s keeps the loop well below the estimator's 377 rad/s.
-  double natural_frequency_rad_s = 30.0;
+  /// Kp = ω², Kd = 2ζω. 80 rad/s: the velocity loop (2ζω = 160 rad/s) stays below the estimator's
+  /// 377 rad/s; versus 30 rad/s it halves the bucket's peak error at soil entry (3.7e-3 → 1.35e-3
+  /// rad in case 1, docs/results.md) for a torque chatter of 2 % of the boom limit.
+  double natural_frequency_rad_s = 80.0;
   double damping_ratio = 1.0;
   /// Cancel the soil torque as the plant computes it (the exact model includes the soil).
   bool compensate_soil = true;
