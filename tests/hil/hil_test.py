@@ -6,7 +6,8 @@ injects its fault, and asserts on the JSON telemetry both programs write at exit
 what they measured are in docs/hil.md.
 
 Usage: hil_test.py SCENARIO --fw PATH --plant PATH [--sim PATH] [--port-base N] [--uml-run PATH]
-Scenarios: tracking, plant-killed, fw-killed, garbage, sigterm, heartbeat-stop, uml
+Scenarios: tracking, plant-killed, fw-killed, garbage, sigterm, heartbeat-stop, freeze-encoder,
+lossy, uml
 """
 import argparse
 import json
@@ -307,6 +308,49 @@ def scenario_heartbeat_stop(args, workdir):
     check(fw["supervisor"]["track_cycles_after_fault"] == 0, "only Hold after the fault")
 
 
+def scenario_freeze_encoder(args, workdir):
+    """The stick encoder freezes at 2 s (keeps sending its old angle, status Valid: undetectable
+    per frame). The reference moves away from the frozen reading, the law drives the real stick
+    after it, and the supervisor must stop it (TrackingError, Saturation or JointLimit) and hold."""
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "30", "--freeze-encoder", "stick@2.0"],
+                fw_extra=["--duration-s", "9"])
+    pair.start()
+    rc = pair.wait(pair.fw, 20)
+    pair.plant.send_signal(signal.SIGTERM)
+    pair.stop_all()
+    check(rc == 0, f"firmware exit status 0 (got {rc})")
+    fw = load(pair.fw_json)
+    print_summary(fw)
+    first = fw["supervisor"]["first_fault"]
+    print(f"  first fault {first['fault']} (joint {first['index']}) at {first['t_s']:.3f} s")
+    check(first["valid"] and first["fault"] in ("tracking_error", "saturation", "joint_limit"),
+          f"a tracking/saturation/joint-limit fault stopped the arm (got {first['fault']})")
+    check(fw["supervisor"]["track_cycles_after_fault"] == 0, "only Hold after the fault")
+
+
+def scenario_lossy(args, workdir):
+    """1 % of the plant's frames lost and every frame delayed 200 us, 6 s: missing samples are
+    bridged by prediction, no fault, tracking within the supervisor's bound."""
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "30", "--drop-rate", "0.01",
+                                            "--delay-us", "200", "--seed", "3"],
+                fw_extra=["--duration-s", "6"])
+    pair.start()
+    rc = pair.wait(pair.fw, 20)
+    pair.plant.send_signal(signal.SIGTERM)
+    pair.stop_all()
+    check(rc == 0, f"firmware exit status 0 (got {rc})")
+    fw = load(pair.fw_json)
+    plant = load(pair.plant_json)
+    print_summary(fw)
+    print(f"  plant: dropped {plant['faults']['dropped']}, delayed {plant['faults']['delayed']}")
+    check(plant["faults"]["dropped"] > 100, "frames were dropped")
+    check(fw["executive"]["incomplete_cycles"] >= 0.5 * plant["faults"]["dropped"] / 3,
+          "the drops show as incomplete cycles")
+    check(fw["supervisor"]["faults_seen"] == [], f"no fault ({fw['supervisor']['faults_seen']})")
+    check(fw["tracking"]["run_cycles"] > 4000, "stayed in RUN")
+    check(max(fw["tracking"]["max_abs_error_rad"]) < 0.15, "tracking error within the bound")
+
+
 # --------------------------------------------------------------------------------------------
 def parse_candump(path):
     """candump -L lines: (timestamp) interface id#data."""
@@ -417,7 +461,7 @@ def scenario_uml(args, workdir):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", choices=["tracking", "plant-killed", "fw-killed", "garbage",
-                                             "sigterm", "heartbeat-stop", "uml"])
+                                             "sigterm", "heartbeat-stop", "freeze-encoder", "lossy", "uml"])
     parser.add_argument("--fw", required=True)
     parser.add_argument("--plant", required=True)
     parser.add_argument("--sim")
@@ -431,6 +475,7 @@ def main():
     scenario = {"tracking": scenario_tracking, "plant-killed": scenario_plant_killed,
                 "fw-killed": scenario_fw_killed, "garbage": scenario_garbage,
                 "sigterm": scenario_sigterm, "heartbeat-stop": scenario_heartbeat_stop,
+                "freeze-encoder": scenario_freeze_encoder, "lossy": scenario_lossy,
                 "uml": scenario_uml}[args.scenario]
     scenario(args, workdir)
     if FAILURES:

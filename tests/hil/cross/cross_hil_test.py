@@ -78,7 +78,10 @@ def main():
     plant_json = os.path.join(workdir, "plant.json")
     fw_port, plant_port = args.port_base, args.port_base + 1
     plant_cmd = [args.plant, "--bus", f"udp:{plant_port}:{fw_port}", "--case", "2",
-                 "--telemetry", plant_json, "--no-rt", "--duration-s", str(args.duration_s + 20)]
+                 "--telemetry", plant_json, "--no-rt", "--duration-s", str(args.duration_s + 20),
+                 # The valves' command timeout is 10 periods at 1 kHz (docs/protocol.md); at the
+                 # reduced rate and with qemu's stalls, 25 periods of this rate.
+                 "--command-timeout-ms", f"{max(10.0, 25.0 * 1000.0 / args.rate_hz):.0f}"]
     fw_cmd = [qemu, "-L", args.sysroot]
     shim = build_shim(args, workdir)
     if shim:
