@@ -8,7 +8,7 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET excavator-plant)
   add_test(NAME hil.cross_aarch64_fw
            COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cross_hil_test.py
                    --fw ${EXC_CROSS_FW} --plant $<TARGET_FILE:excavator-plant>
-                   --config ${PROJECT_SOURCE_DIR}/firmware/config/examples/tuned.toml
+                   --config ${CMAKE_CURRENT_SOURCE_DIR}/qemu-250hz.toml
                    --rate-hz 250 --duration-s 8 --port-base 47510)
   set_tests_properties(hil.cross_aarch64_fw PROPERTIES LABELS hil TIMEOUT 120
                        SKIP_RETURN_CODE 77)
