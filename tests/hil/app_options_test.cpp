@@ -65,7 +65,7 @@ TEST(AppOptions, EveryBadValueNamesTheOptionAndTheRange) {
     std::string expected;  // substring of the message
   };
   const std::vector<Case> cases{
-      {{"--rate-hz", "5"}, "--rate-hz: '5.000000' is not allowed (allowed: 10..10000)"},
+      {{"--rate-hz", "5"}, "--rate-hz: '5' is not allowed (allowed: 10..10000)"},
       {{"--rate-hz", "fast"}, "--rate-hz: 'fast' is not allowed (allowed: a decimal number)"},
       {{"--rate-hz", "1e9"}, "--rate-hz"},
       {{"--rate-hz", "nan"}, "--rate-hz"},

@@ -4,6 +4,7 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <optional>
 
 #include "exc/fw/control_laws.hpp"
@@ -35,6 +36,13 @@ std::string range_message(std::string_view option, std::string_view text,
                           std::string_view allowed) {
   return std::string(option) + ": '" + std::string(text) +
          "' is not allowed (allowed: " + std::string(allowed) + ")";
+}
+
+/// %g: "5", "0.5", "1e+09" rather than std::to_string's "5.000000".
+std::string number_text(double value) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", value);
+  return buffer;
 }
 
 long cpu_count() {
@@ -197,7 +205,7 @@ std::string validate(const AppOptions& options) {
     return "--bus: required (socketcan:IFNAME or udp:LOCALPORT:REMOTEPORT)";
   }
   if (!(options.rate_hz >= 10.0 && options.rate_hz <= 10000.0)) {
-    return range_message("--rate-hz", std::to_string(options.rate_hz), "10..10000");
+    return range_message("--rate-hz", number_text(options.rate_hz), "10..10000");
   }
   bool known = false;
   for (std::string_view name : kControlLawNames) {
@@ -207,7 +215,7 @@ std::string validate(const AppOptions& options) {
     return range_message("--controller", options.controller, "adaptive-paper, adaptive, pd");
   }
   if (!(options.duration_s >= 0.0 && options.duration_s <= 86400.0)) {
-    return range_message("--duration-s", std::to_string(options.duration_s),
+    return range_message("--duration-s", number_text(options.duration_s),
                          "0 (until signal) .. 86400");
   }
   if (options.cycles < 1 || options.cycles > 1000) {
@@ -224,7 +232,7 @@ std::string validate(const AppOptions& options) {
     return range_message("--hold-cycles", std::to_string(options.hold_cycles), "1..1000");
   }
   if (!(options.encoder_deadline_fraction >= 0.05 && options.encoder_deadline_fraction <= 0.95)) {
-    return range_message("--encoder-deadline", std::to_string(options.encoder_deadline_fraction),
+    return range_message("--encoder-deadline", number_text(options.encoder_deadline_fraction),
                          "0.05..0.95");
   }
   return {};

@@ -311,6 +311,15 @@ void print_summary(const Statistics& stats, const exc::fw::Executive& executive,
         static_cast<long long>(h.quantile_us(0.5)), static_cast<long long>(h.quantile_us(0.99)),
         static_cast<long long>(h.quantile_us(0.999)), us(h.max_ns()));
   };
+  for (std::size_t r = 1; r < exc::hal::kRejectReasonCount; ++r) {
+    const auto reason = static_cast<exc::hal::RejectReason>(r);
+    if (bus.rejects()[reason] != 0) {
+      std::fprintf(stderr, "  rejected %-20.*s %llu\n",
+                   static_cast<int>(exc::hal::to_string(reason).size()),
+                   exc::hal::to_string(reason).data(),
+                   static_cast<unsigned long long>(bus.rejects()[reason]));
+    }
+  }
   line("wake-up latency", stats.wake_latency);
   line("compute", stats.compute);
   line("cycle", stats.cycle);

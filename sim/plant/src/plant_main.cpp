@@ -111,8 +111,9 @@ double parse_double(std::string_view option, std::string_view text, double min, 
   const auto result = std::from_chars(text.data(), end, value);
   if (result.ec != std::errc() || result.ptr != end || !std::isfinite(value) || value < min ||
       value > max) {
-    fail(std::string(option) + ": '" + std::string(text) + "' is not a number in [" +
-         std::to_string(min) + ", " + std::to_string(max) + "]");
+    char range[64];
+    std::snprintf(range, sizeof range, "[%g, %g]", min, max);
+    fail(std::string(option) + ": '" + std::string(text) + "' is not a number in " + range);
   }
   return value;
 }
