@@ -167,6 +167,7 @@ def firmware_phase(args, out_dir):
     fw_ep = "127.0.0.1:%d" % args.port
     plant_ep = "127.0.0.1:%d" % (args.port + 1)
     fw_tel = os.path.join(out_dir, "jitter-firmware.json")
+    fw_csv = os.path.join(out_dir, "jitter-firmware.csv")
     plant_tel = os.path.join(out_dir, "jitter-plant.json")
     for p in (fw_tel, plant_tel):
         if os.path.exists(p):
@@ -180,7 +181,11 @@ def firmware_phase(args, out_dir):
     fw_cmd = [fw, "--bus", "udp:%s:%s" % (fw_ep, plant_ep), "--rate-hz", "1000",
               "--duration-s", str(args.duration_s), "--controller", args.controller,
               "--cycles", str(cycles), "--priority", str(args.priority),
-              "--telemetry", fw_tel]
+              "--telemetry", fw_tel, "--csv", fw_csv]
+    if not args.shipped_bounds:
+        # The bounds the hil tests use on this machine (docs/hil.md, "Test bounds"): a multi-ms
+        # stall of the VM must not latch a fault that turns the rest of the run into hold cycles.
+        fw_cmd += ["--encoder-missing-max", "100", "--overrun-storm-max", "200"]
     if args.cpu >= 0:
         fw_cmd += ["--cpu", str(args.cpu)]
     log(" ".join(plant_cmd))
@@ -207,9 +212,33 @@ def firmware_phase(args, out_dir):
     if os.path.exists(plant_tel):
         with open(plant_tel, encoding="utf-8") as f:
             plant_summary = json.load(f)
-    return tel, plant_summary, {"firmware_command": " ".join(fw_cmd),
+    return tel, plant_summary, {"stalls": find_stalls(fw_csv),
+                                "firmware_command": " ".join(fw_cmd),
                                 "plant_command": " ".join(plant_cmd), "wall_s": round(wall, 3),
                                 "telemetry": fw_tel, "loadavg_after": read("/proc/loadavg")}
+
+
+def find_stalls(csv_path, top=8):
+    """The largest gaps between consecutive cycle starts in the firmware's --csv record (a gap of
+    k periods = k-1 skipped boundaries, i.e. the loop was stalled), with time and supervisor state."""
+    gaps, rows = [], 0
+    try:
+        with open(csv_path, encoding="utf-8") as f:
+            header = f.readline().strip().split(",")
+            it, ist = header.index("t_s"), header.index("state")
+            prev = None
+            for line in f:
+                cols = line.split(",")
+                t = float(cols[it])
+                rows += 1
+                if prev is not None and t - prev[0] > 1.5e-3:
+                    gaps.append({"at_s": round(prev[0], 4), "gap_ms": round((t - prev[0]) * 1e3, 1),
+                                 "state_before": prev[1], "state_after": cols[ist]})
+                prev = (t, cols[ist])
+    except (OSError, ValueError) as e:
+        return {"error": str(e)}
+    gaps.sort(key=lambda g: -g["gap_ms"])
+    return {"rows": rows, "gaps_over_1_5_ms": len(gaps), "largest": gaps[:top]}
 
 
 def hist_json(h):
@@ -242,6 +271,9 @@ def main():
                     help="CPU for the plant (default 0; -1 = none)")
     ap.add_argument("--controller", default="adaptive")
     ap.add_argument("--port", type=int, default=47210, help="firmware UDP port; plant uses +1")
+    ap.add_argument("--shipped-bounds", action="store_true",
+                    help="keep the supervisor's shipped encoder-missing/overrun-storm bounds "
+                         "(default: the hil tests' 100/200, so a VM stall does not latch FAULT)")
     ap.add_argument("--no-dma-latency", action="store_true",
                     help="do not hold /dev/cpu_dma_latency at 0 during the phases")
     args = ap.parse_args()
@@ -298,6 +330,7 @@ def main():
         "latched_faults": (tel.get("supervisor") or {}).get("latched_faults"),
         "frames_rejected": (tel.get("executive") or {}).get("frames_rejected"),
         "incomplete_cycles": (tel.get("executive") or {}).get("incomplete_cycles"),
+        "stalls": fw_info.pop("stalls"),
         "run_cycles": (tel.get("tracking") or {}).get("run_cycles"),
         "first_fault": (tel.get("supervisor") or {}).get("first_fault"),
         "wake_latency": hist_json(fw_wake),
@@ -353,6 +386,11 @@ def main():
           "final state %s; faults %s" % (f["overruns"], f["skipped_periods"],
                                          f["incomplete_cycles"], f["run_cycles"], f["cycles"],
                                          f["final_state"], f["latched_faults"]))
+    st = f["stalls"]
+    if "largest" in st:
+        print("loop stalls (cycle-start gaps > 1.5 ms, from --csv): %d; largest: %s" % (
+            st["gaps_over_1_5_ms"], ", ".join("%.1f ms at %.3f s (%s)" % (
+                g["gap_ms"], g["at_s"], g["state_before"]) for g in st["largest"][:4]) or "-"))
     first = f["first_fault"] or {}
     if first.get("valid"):
         print("first fault: %s at %.3f s (cycle %s); the loop ran on in FAULT (valves held)"
