@@ -73,6 +73,7 @@ install(FILES ${PROJECT_SOURCE_DIR}/firmware/config/examples/paper.toml
 # ctest: install into a staging directory and check the layout, the units (systemd-analyze
 # verify when available) and that the installed configuration loads.
 if(EXC_BUILD_TESTS)
+  list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " EXC_EMULATOR_TEXT)
   add_test(NAME deploy.install_layout
            COMMAND bash ${EXC_DEPLOY_DIR}/check-install.sh
                    --build ${PROJECT_BINARY_DIR}
@@ -81,7 +82,7 @@ if(EXC_BUILD_TESTS)
                    --unitdir ${EXC_INSTALL_FULL_UNITDIR}
                    --docdir ${EXC_INSTALL_FULL_DOCDIR}
                    --programs "${EXC_INSTALLED_PROGRAMS_TEXT}"
-                   --emulator "${CMAKE_CROSSCOMPILING_EMULATOR}")
+                   --emulator "${EXC_EMULATOR_TEXT}")
   set_tests_properties(deploy.install_layout PROPERTIES LABELS unit TIMEOUT 120
                        SKIP_RETURN_CODE 77)
 endif()
