@@ -382,6 +382,21 @@ std::string suggestion(std::string_view path) {
   return best;
 }
 
+/// `text` for a message: at most `limit` bytes, control characters as '?' (a configuration file
+/// must not be able to put terminal escapes into the journal).
+std::string printable(std::string_view text, std::size_t limit = 120) {
+  std::string out(text.substr(0, limit));
+  for (char& c : out) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7F) {
+      c = '?';
+    }
+  }
+  if (text.size() > limit) {
+    out += "...";
+  }
+  return out;
+}
+
 std::string number_text(double value) {
   std::array<char, 40> buffer{};
   std::snprintf(buffer.data(), buffer.size(), "%.10g", value);
@@ -582,8 +597,7 @@ std::string read_value(const Field& field, std::size_t element, const toml::node
       const std::string& value = string->get();
       if (field.check_text != nullptr) {
         if (const char* allowed = field.check_text(value); allowed != nullptr) {
-          return name + " = \"" + (value.size() > 64 ? value.substr(0, 64) + "..." : value) +
-                 "\": not allowed; allowed " + allowed;
+          return name + " = \"" + printable(value, 64) + "\": not allowed; allowed " + allowed;
         }
       }
       *std::get<std::string*>(field.ref(draft, element)) = value;
@@ -663,8 +677,7 @@ void read_table(const toml::table& table, const std::string& section, Draft& dra
         continue;
       }
     }
-    std::string message =
-        (path.size() > 120 ? path.substr(0, 120) + "..." : path) + ": unknown key";
+    std::string message = printable(path) + ": unknown key";
     if (const std::string hint = plain_key ? suggestion(path) : std::string{}; !hint.empty()) {
       message += " (did you mean " + hint + "?)";
     }
@@ -736,8 +749,8 @@ FirmwareConfigResult parse_impl(std::string_view toml_text, const ConfigOverride
     }
     const Field& field = *find_field(path);
     if (const char* allowed = field.check_text(*value); allowed != nullptr) {
-      errors.add(nullptr, std::string(path) + " (" + std::string(flag) + ") = \"" + *value +
-                              "\": not allowed; allowed " + allowed);
+      errors.add(nullptr, std::string(path) + " (" + std::string(flag) + ") = \"" +
+                              printable(*value, 64) + "\": not allowed; allowed " + allowed);
       return;
     }
     *std::get<std::string*>(field.ref(draft, 0)) = *value;
@@ -816,10 +829,11 @@ std::string config_value_name(const ConfigFieldInfo& field, std::size_t element)
 std::string validate(const FirmwareConfig& config) {
   try {
     if (const char* allowed = check_bus(config.bus); allowed != nullptr) {
-      return "bus = \"" + config.bus + "\": not allowed; allowed " + allowed;
+      return "bus = \"" + printable(config.bus, 64) + "\": not allowed; allowed " + allowed;
     }
     if (const char* allowed = check_law(config.controller); allowed != nullptr) {
-      return "controller.law = \"" + config.controller + "\": not allowed; allowed " + allowed;
+      return "controller.law = \"" + printable(config.controller, 64) +
+             "\": not allowed; allowed " + allowed;
     }
     // Every numeric value against its schema range (a FirmwareConfig built in code, too).
     Draft draft;

@@ -609,3 +609,18 @@ TEST(ConfigArguments, SplitsConfigOptionsFromTheRest) {
 
 }  // namespace
 }  // namespace exc::fw
+
+namespace exc::fw {
+namespace {
+
+TEST(FirmwareConfig, MessagesCarryNoControlCharacters) {
+  const FirmwareConfigResult result =
+      parse_firmware_config("bus = \"socketcan:\\u001b[31mred\"\n\"x\\u001by\" = 1\n");
+  ASSERT_FALSE(result.ok());
+  EXPECT_EQ(result.error.find('\x1b'), std::string::npos) << result.error;
+  EXPECT_TRUE(contains(result.error, "bus = \"socketcan:?[31mred\": not allowed")) << result.error;
+  EXPECT_TRUE(contains(result.error, "x?y: unknown key")) << result.error;
+}
+
+}  // namespace
+}  // namespace exc::fw
