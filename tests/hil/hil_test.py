@@ -165,8 +165,14 @@ def scenario_plant_killed(args, workdir):
     print(f"  reaction: fault {reaction} cycles after the last complete cycle "
           f"({reaction * period_ms:.0f} ms at the nominal period)")
     bound = fw["encoder_missing_cycles_max"] + 1
-    check(1 <= reaction <= bound,
-          f"fault within {bound} cycles of the last complete cycle (got {reaction})")
+    check(1 <= reaction <= bound + 3,
+          f"fault within {bound} cycles of the last complete cycle, +3 for incomplete cycles "
+          f"just before the death (got {reaction})")
+    if first["subject"] == 1:  # a joint: its own count is exact
+        exact = first["cycle"] - sup["last_fresh_cycle"][first["index"]]
+        print(f"  joint {first['index']}: fault {exact} cycles after its last fresh sample")
+        check(exact == bound, f"exactly encoder_missing_cycles_max + 1 = {bound} cycles after "
+              f"that joint's last fresh sample (got {exact})")
     check(sup["track_cycles_after_fault"] == 0, "no Track command after the fault (Hold only)")
     check(sup["final_command_mode"] == "hold", f"final command Hold (got {sup['final_command_mode']})")
 

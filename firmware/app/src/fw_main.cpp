@@ -65,6 +65,7 @@ struct Statistics {
   double trajectory_time_s = 0.0;
   bool trajectory_done = false;
   std::int64_t last_complete_cycle = -1;
+  std::array<std::int64_t, 3> last_fresh_cycle{-1, -1, -1};  // per joint
   std::int64_t fault_cycle = -1;
   double fault_t_s = -1.0;
   std::int64_t fault_monotonic_ns =
@@ -213,9 +214,13 @@ void write_telemetry(const std::string& path, const exc::fw::AppOptions& options
                static_cast<long long>(stats.fault_monotonic_ns),
                static_cast<long long>(stats.fault_cycle));
   std::fprintf(out,
-               "    \"last_complete_cycle\": %lld, \"stop_cycle\": %lld, \"hold_cycles_sent\": "
+               "    \"last_complete_cycle\": %lld, \"last_fresh_cycle\": [%lld, %lld, %lld], "
+               "\"stop_cycle\": %lld, \"hold_cycles_sent\": "
                "%llu, \"track_cycles_after_fault\": %llu},\n",
                static_cast<long long>(stats.last_complete_cycle),
+               static_cast<long long>(stats.last_fresh_cycle[0]),
+               static_cast<long long>(stats.last_fresh_cycle[1]),
+               static_cast<long long>(stats.last_fresh_cycle[2]),
                static_cast<long long>(stats.stop_cycle),
                static_cast<unsigned long long>(stats.hold_cycles_sent),
                static_cast<unsigned long long>(stats.track_cycles_after_fault));
@@ -496,6 +501,11 @@ int main(int argc, char** argv) {
     previous_finish_late = record.finish_ns > wake.deadline_ns + period_ns ? 1 : 0;
     stats->compute.record(record.finish_ns - record.collect_done_ns);
     stats->cycle.record(record.finish_ns - wake.woke_ns);
+    for (std::size_t j = 0; j < 3; ++j) {
+      if (record.sample_fresh[j]) {
+        stats->last_fresh_cycle[j] = static_cast<std::int64_t>(record.cycle);
+      }
+    }
     if (record.complete) {
       stats->last_complete_cycle = static_cast<std::int64_t>(record.cycle);
       std::int64_t latest_rx_ns = 0;
