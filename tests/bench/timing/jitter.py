@@ -123,6 +123,9 @@ def run_bounded(cmd, timeout_s, stdout_path, env=None):
         except subprocess.TimeoutExpired:
             stop_group(p)
             return None
+        except KeyboardInterrupt:  # the child runs in its own session: stop it, leave nothing
+            stop_group(p)
+            raise
 
 
 def stop_group(p, grace_s=5.0):
@@ -142,7 +145,10 @@ def stop_group(p, grace_s=5.0):
 def cyclictest_phase(args, name, loops, out_dir):
     json_path = os.path.join(out_dir, "jitter-%s.json" % name)
     log_path = os.path.join(out_dir, "jitter-%s.log" % name)
-    cmd = ["cyclictest", "-m", "-p", str(args.priority), "--policy", "fifo", "-i", str(PERIOD_US),
+    # Without SCHED_FIFO (probe refused) the firmware falls back to SCHED_OTHER; so does cyclictest.
+    sched = ["-p", str(args.priority), "--policy", "fifo"] if args.fifo_granted else \
+        ["-p", "0", "--policy", "other"]
+    cmd = ["cyclictest", "-m"] + sched + ["-i", str(PERIOD_US),
            "-l", str(loops), "-h", str(HIST_LIMIT_US), "-q", "--json=" + json_path,
            "--default-system"]
     if args.cpu >= 0:
@@ -302,6 +308,10 @@ def main():
     ver = subprocess.run(["cyclictest", "--help"], capture_output=True, text=True, check=False)
     m = re.search(r"cyclictest V (\S+)", ver.stdout + ver.stderr)
     result["cyclictest_version"] = m.group(1) if m else None
+    args.fifo_granted = result["sched_fifo_probe"]["granted"]
+    if not args.fifo_granted:
+        log("SCHED_FIFO %d refused (%s): both sides run under SCHED_OTHER"
+            % (args.priority, result["sched_fifo_probe"]["message"]))
     loops = int(round(args.duration_s * 1000 / 2))
     dma = DmaLatency(not args.no_dma_latency)
     result["cpu_dma_latency"] = dma.note
