@@ -6,6 +6,7 @@ protocol change (it rewrites the generated files; hand-written seeds in the same
 Layouts are those the targets document at their top.
 """
 import pathlib
+import re
 import struct
 
 HERE = pathlib.Path(__file__).resolve().parent
@@ -139,8 +140,44 @@ def sim_seeds():
         write("fuzz_sim_parameters", name, data)
 
 
+# ---- fuzz_firmware_config: TOML text, plus a dictionary of its keys --------------------------
+def firmware_config_seeds():
+    examples = HERE.parent.parent / "firmware" / "config" / "examples"
+    keys, sections = set(), set()
+    for path in sorted(examples.glob("*.toml")):
+        text = path.read_bytes()
+        write("fuzz_firmware_config", path.stem, text)
+        for line in text.decode().splitlines():
+            line = line.strip()
+            if re.fullmatch(r"\[[A-Za-z][\w.-]*\]", line):
+                sections.add(line)
+            elif "=" in line and not line.startswith("#"):
+                keys.add(line.split("=", 1)[0].strip())
+    s = {
+        "empty": b"",
+        "pd": b'[controller]\nlaw = "pd"\n',
+        "bad_law": b'[controller]\nlaw = "bang-bang"\n',
+        "udp_bus": b'bus = "udp:20000:20001"\nrate_hz = 500\n',
+        "unknown_key": b"rate_hz = 1000\nrate_Hz = 1000\n",
+        "wrong_type": b'rate_hz = "fast"\n',
+        "out_of_range": b"rate_hz = 1e9\nencoder_deadline_fraction = -1\n",
+        "nan_inf": b"rate_hz = nan\n[limits]\ntorque_Nm = [inf, -inf, nan]\n",
+        "short_array": b"[limits]\ntorque_Nm = [1.0, 2.0]\n",
+        "int_overflow": b"heartbeat_period_ns = 9223372036854775807\n",
+        "syntax_error": b"[controller\nlaw = = 1\n",
+    }
+    for name, data in s.items():
+        write("fuzz_firmware_config", name, data)
+    words = sorted(keys | sections) + ["true", "false", "inf", "nan", "-inf", "1e308", "\\x0a"]
+    lines = ["# libFuzzer dictionary for fuzz_firmware_config (written by make_seeds.py from the",
+             "# shipped examples in firmware/config/examples/)."]
+    lines += ['"%s"' % w.replace('"', '\\"') for w in words]
+    (HERE / "firmware_config.dict").write_text("\n".join(lines) + "\n")
+
+
 if __name__ == "__main__":
     codec_seeds()
     bus_seeds()
     udp_seeds()
     sim_seeds()
+    firmware_config_seeds()
