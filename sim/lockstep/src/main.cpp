@@ -3,6 +3,7 @@
 #include <spawn.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
@@ -290,7 +291,11 @@ int main(int argc, char** argv) {
   std::fflush(stdout);
   if (args.plot) {
     const char* python = "/usr/bin/python3";
-    if (::access(python, X_OK) != 0 || run_program({python, "-c", "import matplotlib"}) != 0) {
+    if (::access(EXC_PLOT_SCRIPT, R_OK) != 0) {
+      std::fprintf(stderr, "excavator-sim: plotting script %s not found: no figures\n",
+                   EXC_PLOT_SCRIPT);
+    } else if (::access(python, X_OK) != 0 ||
+               run_program({python, "-c", "import matplotlib"}) != 0) {
       std::fprintf(stderr,
                    "excavator-sim: /usr/bin/python3 with matplotlib not available: no figures "
                    "(install python3-matplotlib, or run %s %s later)\n",
