@@ -124,7 +124,7 @@ CanFrame FaultInjectingPort::garbage_frame() noexcept {
   }
   const std::uint64_t payload = random_();
   for (std::size_t i = 0; i < frame.data.size(); ++i) {
-    frame.data[i] = i < frame.dlc ? static_cast<std::uint8_t>(payload >> (8U * i)) : 0;
+    frame.data[i] = static_cast<std::uint8_t>(i < frame.dlc ? (payload >> (8U * i)) & 0xFFU : 0U);
   }
   return frame;
 }
