@@ -10,6 +10,7 @@ if(NOT CMAKE_CROSSCOMPILING AND TARGET excavator-plant)
                    --fw ${EXC_CROSS_FW} --plant $<TARGET_FILE:excavator-plant>
                    --config ${CMAKE_CURRENT_SOURCE_DIR}/qemu-250hz.toml
                    --rate-hz 250 --duration-s 8 --port-base 47510)
+  # RUN_SERIAL: qemu translating the firmware is the most load-sensitive test; not beside others.
   set_tests_properties(hil.cross_aarch64_fw PROPERTIES LABELS hil TIMEOUT 120
-                       SKIP_RETURN_CODE 77)
+                       SKIP_RETURN_CODE 77 RUN_SERIAL TRUE)
 endif()

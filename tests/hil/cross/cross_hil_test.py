@@ -141,14 +141,16 @@ def main():
           f"in RUN for at least half of the run ({tracking['run_cycles']} cycles)")
     check(supervisor["faults_seen"] == [], "no supervisor fault")
     check(supervisor["final_state"] == "STOPPED", "clean stop at the end of --duration-s")
-    # Tracking: within the supervisor's tracking bound (SupervisorConfig::tracking_error_max_rad,
-    # unchanged by qemu-250hz.toml). The errors themselves depend on how often the host stalls
-    # the translated program (1-in-10 incomplete cycles on a busy machine): numbers, not bounds,
-    # belong in docs/deploy.md.
-    bounds = (0.15, 0.15, 0.20)
+    # Tracking. How far a host stall of the emulator pushes the arm off the reference depends on
+    # the machine's load, not on the firmware, so the bounds separate "tracks" from "does not":
+    # the digging cycle moves the joints by 0.3-0.8 rad, a loop that does not track leaves errors
+    # of that size. Max |e| < 0.3 rad (below qemu-250hz.toml's 0.35 rad fault bound) and RMS
+    # < 0.05 rad per joint; measured values are in docs/deploy.md.
     for j, name in enumerate(("boom", "stick", "bucket")):
         error = tracking["max_abs_error_rad"][j]
-        check(error < bounds[j], f"{name} tracks: max |e| {error:.4f} rad < {bounds[j]} rad")
+        rms = tracking["rms_error_rad"][j]
+        check(error < 0.3 and rms < 0.05,
+              f"{name} tracks: max |e| {error:.4f} rad < 0.3 rad, rms {rms:.4f} rad < 0.05 rad")
     if not FAILURES:
         shutil.rmtree(workdir, ignore_errors=True)
     else:
