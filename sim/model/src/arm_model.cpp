@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Cholesky>
-
 namespace exc::sim {
 namespace {
 
@@ -55,50 +53,40 @@ ArmModel::ArmModel(const ArmParameters& parameters) noexcept : parameters_(param
   const auto& [m0, r0, al0, i0] = links_[0];
   const auto& [m1, r1, al1, i1] = links_[1];
   const auto& [m2, r2, al2, i2] = links_[2];
-  static_cast<void>(al0);
-  static_cast<void>(al1);
-  static_cast<void>(al2);
   // Diagonal of the inertia matrix in absolute angles φ = Jθ (constant for a planar chain).
   d00_ = i0 + m0 * r0 * r0 + (m1 + m2) * a2 * a2;
   d11_ = i1 + m1 * r1 * r1 + m2 * a3 * a3;
   d22_ = i2 + m2 * r2 * r2;
+  // Off-diagonals: u(θ3) = a2 (m1 r1 cos(θ3 + α1) + m2 a3 cos θ3), v(θ3 + θ4) = a2 m2 r2
+  // cos(θ3 + θ4 + α2), w(θ4) = a3 m2 r2 cos(θ4 + α2), expanded with cos(x + α) = cos x cos α −
+  // sin x sin α.
+  u_cos_ = a2 * (m1 * r1 * std::cos(al1) + m2 * a3);
+  u_sin_ = a2 * m1 * r1 * std::sin(al1);
+  v_cos_ = a2 * m2 * r2 * std::cos(al2);
+  v_sin_ = a2 * m2 * r2 * std::sin(al2);
+  w_cos_ = a3 * m2 * r2 * std::cos(al2);
+  w_sin_ = a3 * m2 * r2 * std::sin(al2);
+  // ∂V/∂φ: g (m0 r0 cos(φ0 + α0) + (m1 + m2) a2 cos φ0), g (m1 r1 cos(φ1 + α1) + m2 a3 cos φ1),
+  // g m2 r2 cos(φ2 + α2).
+  const double g = parameters.gravity_m_s2;
+  g_cos_ = {g * (m0 * r0 * std::cos(al0) + (m1 + m2) * a2), g * (m1 * r1 * std::cos(al1) + m2 * a3),
+            g * m2 * r2 * std::cos(al2)};
+  g_sin_ = {g * m0 * r0 * std::sin(al0), g * m1 * r1 * std::sin(al1), g * m2 * r2 * std::sin(al2)};
+  length_m_ = {a2, a3, parameters.bucket.length_m};
+  friction_ = {parameters.boom.friction_Nm_s_rad, parameters.stick.friction_Nm_s_rad,
+               parameters.bucket.friction_Nm_s_rad};
 }
 
-// The absolute-angle inertia matrix has constant diagonal and off-diagonals
-//   u = Dφ01(θ3), v = Dφ02(θ3 + θ4), w = Dφ12(θ4);
-// D(θ) = Jᵀ Dφ J with J the lower-triangular matrix of ones.
 Mat3 ArmModel::inertia(const Vec3& q) const noexcept {
-  const double a2 = parameters_.boom.length_m;
-  const double a3 = parameters_.stick.length_m;
-  const LinkInertia& st = links_[1];
-  const LinkInertia& bu = links_[2];
-  const double u = a2 * (st.mass_kg * st.com_distance_m * std::cos(q[1] + st.com_angle_rad) +
-                         bu.mass_kg * a3 * std::cos(q[1]));
-  const double v = a2 * bu.mass_kg * bu.com_distance_m * std::cos(q[1] + q[2] + bu.com_angle_rad);
-  const double w = a3 * bu.mass_kg * bu.com_distance_m * std::cos(q[2] + bu.com_angle_rad);
-  Mat3 d;
-  d(2, 2) = d22_;
-  d(1, 2) = d22_ + w;
-  d(0, 2) = d22_ + w + v;
-  d(1, 1) = d11_ + d22_ + 2.0 * w;
-  d(0, 1) = d11_ + d22_ + 2.0 * w + u + v;
-  d(0, 0) = d00_ + d11_ + d22_ + 2.0 * (u + v + w);
-  d(1, 0) = d(0, 1);
-  d(2, 0) = d(0, 2);
-  d(2, 1) = d(1, 2);
-  return d;
+  return inertia(trig(q));
 }
 
 std::array<Mat3, 3> ArmModel::inertia_derivatives(const Vec3& q) const noexcept {
-  const double a2 = parameters_.boom.length_m;
-  const double a3 = parameters_.stick.length_m;
-  const LinkInertia& st = links_[1];
-  const LinkInertia& bu = links_[2];
+  const ArmTrig t = trig(q);
   // u' = du/dθ3, v' = dv/dθ3 = dv/dθ4, w' = dw/dθ4.
-  const double du = -a2 * (st.mass_kg * st.com_distance_m * std::sin(q[1] + st.com_angle_rad) +
-                           bu.mass_kg * a3 * std::sin(q[1]));
-  const double dv = -a2 * bu.mass_kg * bu.com_distance_m * std::sin(q[1] + q[2] + bu.com_angle_rad);
-  const double dw = -a3 * bu.mass_kg * bu.com_distance_m * std::sin(q[2] + bu.com_angle_rad);
+  const double du = -(u_cos_ * t.sin_stick + u_sin_ * t.cos_stick);
+  const double dv = -(v_cos_ * t.sin_stick_bucket + v_sin_ * t.cos_stick_bucket);
+  const double dw = -(w_cos_ * t.sin_bucket + w_sin_ * t.cos_bucket);
   std::array<Mat3, 3> p;
   p[0].setZero();
   p[1] << 2.0 * (du + dv), du + dv, dv,  //
@@ -123,28 +111,11 @@ Mat3 ArmModel::coriolis(const Vec3& q, const Vec3& qd) const noexcept {
 }
 
 Vec3 ArmModel::gravity(const Vec3& q) const noexcept {
-  const double g = parameters_.gravity_m_s2;
-  const double a2 = parameters_.boom.length_m;
-  const double a3 = parameters_.stick.length_m;
-  const LinkInertia& bo = links_[0];
-  const LinkInertia& st = links_[1];
-  const LinkInertia& bu = links_[2];
-  const double phi0 = q[0];
-  const double phi1 = q[0] + q[1];
-  const double phi2 = q[0] + q[1] + q[2];
-  // ∂V/∂φ (the paper's printed G), then Gθ = Jᵀ Gφ.
-  const double g_phi0 = g * (bo.mass_kg * bo.com_distance_m * std::cos(phi0 + bo.com_angle_rad) +
-                             (st.mass_kg + bu.mass_kg) * a2 * std::cos(phi0));
-  const double g_phi1 = g * (st.mass_kg * st.com_distance_m * std::cos(phi1 + st.com_angle_rad) +
-                             bu.mass_kg * a3 * std::cos(phi1));
-  const double g_phi2 = g * bu.mass_kg * bu.com_distance_m * std::cos(phi2 + bu.com_angle_rad);
-  return Vec3{g_phi0 + g_phi1 + g_phi2, g_phi1 + g_phi2, g_phi2};
+  return gravity(trig(q));
 }
 
 Vec3 ArmModel::friction(const Vec3& qd) const noexcept {
-  return Vec3{parameters_.boom.friction_Nm_s_rad * qd[0],
-              parameters_.stick.friction_Nm_s_rad * qd[1],
-              parameters_.bucket.friction_Nm_s_rad * qd[2]};
+  return Vec3{friction_[0] * qd[0], friction_[1] * qd[1], friction_[2] * qd[2]};
 }
 
 Vec3 ArmModel::end_stop_torque(const Vec3& q, const Vec3& qd) const noexcept {
@@ -172,14 +143,12 @@ Vec3 ArmModel::end_stop_torque(const Vec3& q, const Vec3& qd) const noexcept {
 
 Vec3 ArmModel::forward_dynamics(const Vec3& q, const Vec3& qd, const Vec3& torque_Nm,
                                 const Vec3& external_torque_Nm) const noexcept {
-  const Mat3 d = inertia(q);
-  const Vec3 rhs =
-      torque_Nm + external_torque_Nm - coriolis(q, qd) * qd - gravity(q) - friction(qd);
-  return Eigen::LLT<Mat3>(d).solve(rhs);
+  return forward_dynamics(trig(q), qd, torque_Nm, external_torque_Nm);
 }
 
 Vec3 ArmModel::inverse_dynamics(const Vec3& q, const Vec3& qd, const Vec3& qdd) const noexcept {
-  return inertia(q) * qdd + coriolis(q, qd) * qd + gravity(q) + friction(qd);
+  const ArmTrig t = trig(q);
+  return inertia(t) * qdd + coriolis_torque(t, qd) + gravity(t) + friction(qd);
 }
 
 double ArmModel::kinetic_energy(const Vec3& q, const Vec3& qd) const noexcept {
@@ -218,24 +187,11 @@ ArmPoints ArmModel::joint_positions(const Vec3& q) const noexcept {
 }
 
 Vec2 ArmModel::tip_position(const Vec3& q) const noexcept {
-  return joint_positions(q).tip;
+  return tip_position(trig(q));
 }
 
 Mat23 ArmModel::tip_jacobian(const Vec3& q) const noexcept {
-  const double phi0 = q[0];
-  const double phi1 = q[0] + q[1];
-  const double phi2 = q[0] + q[1] + q[2];
-  const double a2 = parameters_.boom.length_m;
-  const double a3 = parameters_.stick.length_m;
-  const double a4 = parameters_.bucket.length_m;
-  const Vec2 e0 = a2 * Vec2{-std::sin(phi0), std::cos(phi0)};
-  const Vec2 e1 = a3 * Vec2{-std::sin(phi1), std::cos(phi1)};
-  const Vec2 e2 = a4 * Vec2{-std::sin(phi2), std::cos(phi2)};
-  Mat23 j;
-  j.col(2) = e2;
-  j.col(1) = e1 + e2;
-  j.col(0) = e0 + e1 + e2;
-  return j;
+  return tip_jacobian(trig(q));
 }
 
 }  // namespace exc::sim

@@ -32,11 +32,13 @@ double ArmPlant::total_energy() const noexcept {
 }
 
 Vec3 ArmPlant::acceleration(const Vec3& q, const Vec3& qd, const Vec3& torque_Nm) const noexcept {
-  Vec3 external = disturbance_Nm_ + soil_.joint_torque(q, qd);
+  // One trigonometry evaluation shared by the dynamics and the soil's tip kinematics.
+  const ArmTrig t = ArmModel::trig(q);
+  Vec3 external = disturbance_Nm_ + soil_.joint_torque(t, qd);
   if (options_.end_stops_enabled) {
     external += model_.end_stop_torque(q, qd);
   }
-  return model_.forward_dynamics(q, qd, torque_Nm, external);
+  return model_.forward_dynamics(t, qd, torque_Nm, external);
 }
 
 bool ArmPlant::step(const Vec3& torque_Nm, double dt_s) noexcept {
@@ -72,8 +74,11 @@ bool ArmPlant::step(const Vec3& torque_Nm, double dt_s) noexcept {
 }
 
 void ArmPlant::refresh_outputs() noexcept {
-  soil_force_ = soil_.force(state_.position_rad, state_.velocity_rad_s);
-  soil_torque_Nm_ = soil_.joint_torque(state_.position_rad, state_.velocity_rad_s);
+  const ArmTrig t = ArmModel::trig(state_.position_rad);
+  const Mat23 j = model_.tip_jacobian(t);
+  soil_force_ = soil_.force(model_.tip_position(t), j * state_.velocity_rad_s);
+  soil_torque_Nm_ =
+      soil_.parameters().enabled ? Vec3(j.transpose() * soil_force_.force_N) : Vec3::Zero();
 }
 
 }  // namespace exc::sim

@@ -43,16 +43,24 @@ SoilForce SoilModel::force(const Vec2& tip_position_m,
 }
 
 SoilForce SoilModel::force(const Vec3& q, const Vec3& qd) const noexcept {
-  const Mat23 j = model_.tip_jacobian(q);
-  return force(model_.tip_position(q), j * qd);
+  const ArmTrig t = ArmModel::trig(q);
+  return force(model_.tip_position(t), model_.tip_jacobian(t) * qd);
 }
 
 Vec3 SoilModel::joint_torque(const Vec3& q, const Vec3& qd) const noexcept {
+  return joint_torque(ArmModel::trig(q), qd);
+}
+
+Vec3 SoilModel::joint_torque(const ArmTrig& trig, const Vec3& qd) const noexcept {
   if (!parameters_.enabled) {
     return Vec3::Zero();
   }
-  const Mat23 j = model_.tip_jacobian(q);
-  const SoilForce f = force(model_.tip_position(q), j * qd);
+  const Vec2 tip = model_.tip_position(trig);
+  if (!(parameters_.ground_y_m - tip.y() > 0.0)) {
+    return Vec3::Zero();  // above the ground line: no force (resisting_force(0) = 0)
+  }
+  const Mat23 j = model_.tip_jacobian(trig);
+  const SoilForce f = force(tip, j * qd);
   return j.transpose() * f.force_N;
 }
 

@@ -17,6 +17,7 @@ exc_add_gtest(NAME sim_unit_tests
     soil_test.cpp
     parameters_test.cpp
     plant_test.cpp
+    fast_path_test.cpp
   LIBS exc::sim exc::test_support ${orocos_kdl_LIBRARIES}
   LABELS unit)
 target_include_directories(sim_unit_tests SYSTEM PRIVATE ${orocos_kdl_INCLUDE_DIRS})

@@ -7,7 +7,13 @@
 // D from the Lagrangian, C from the Christoffel symbols of D (so Ḋ − 2C is skew-symmetric), G =
 // ∂V/∂θ. The payload is folded into the bucket link at construction. All methods are real-time:
 // noexcept, allocation-free, fixed-size.
+//
+// Fast path (docs/model.md, "Benchmark"): every term is a closed form in the sines and cosines of
+// one configuration (ArmTrig, three sincos calls), with the m·r·cos α / m·r·sin α products
+// precomputed at construction. The ArmTrig overloads below are inline so the plant's right-hand
+// side computes the trigonometry once and shares it between dynamics, soil and tip kinematics.
 #include <array>
+#include <cmath>
 
 #include "exc/sim/arm_parameters.hpp"
 #include "exc/sim/types.hpp"
@@ -32,6 +38,20 @@ struct ArmPoints {
   Vec2 stick_pin = Vec2::Zero();
   Vec2 bucket_pin = Vec2::Zero();
   Vec2 tip = Vec2::Zero();
+};
+
+/// Sines and cosines of one configuration θ, shared by every term of one right-hand side.
+struct ArmTrig {
+  /// Absolute link angles φ0 = θ2, φ1 = θ2 + θ3, φ2 = θ2 + θ3 + θ4.
+  std::array<double, 3> sin_phi{};
+  std::array<double, 3> cos_phi{};
+  /// Relative angles θ3, θ4 and θ3 + θ4 (from the absolute ones by the difference formulas).
+  double sin_stick = 0.0;
+  double cos_stick = 1.0;
+  double sin_bucket = 0.0;
+  double cos_bucket = 1.0;
+  double sin_stick_bucket = 0.0;
+  double cos_stick_bucket = 1.0;
 };
 
 /// Constant model: parameters in, dynamics terms out. Cheap to copy.
@@ -78,12 +98,155 @@ class ArmModel {
   /// Pins and tip for plotting, m.
   [[nodiscard]] ArmPoints joint_positions(const Vec3& q) const noexcept;
 
+  // ---- Fast path: the same terms from precomputed trigonometry (results equal to round-off).
+  /// Sines and cosines of θ (three sincos).
+  [[nodiscard]] static ArmTrig trig(const Vec3& q) noexcept;
+  /// D(θ), kg·m².
+  [[nodiscard]] Mat3 inertia(const ArmTrig& t) const noexcept;
+  /// Coriolis and centrifugal torque C(θ, θ̇)·θ̇, N·m.
+  [[nodiscard]] Vec3 coriolis_torque(const ArmTrig& t, const Vec3& qd) const noexcept;
+  /// G(θ), N·m.
+  [[nodiscard]] Vec3 gravity(const ArmTrig& t) const noexcept;
+  /// Bucket tip, m (same sums as joint_positions()).
+  [[nodiscard]] Vec2 tip_position(const ArmTrig& t) const noexcept;
+  /// ∂(tip)/∂θ, m/rad.
+  [[nodiscard]] Mat23 tip_jacobian(const ArmTrig& t) const noexcept;
+  /// θ̈ as forward_dynamics(q, ...), rad/s².
+  [[nodiscard]] Vec3 forward_dynamics(const ArmTrig& t, const Vec3& qd, const Vec3& torque_Nm,
+                                      const Vec3& external_torque_Nm) const noexcept;
+  /// x = D⁻¹ b for a symmetric positive definite D (unrolled LDLᵀ).
+  [[nodiscard]] static Vec3 solve_spd(const Mat3& d, const Vec3& b) noexcept;
+
  private:
   ArmParameters parameters_;
   std::array<LinkInertia, 3> links_{};
   double d00_ = 0.0;  // constant parts of the absolute-angle inertia matrix
   double d11_ = 0.0;
   double d22_ = 0.0;
+  // Off-diagonals of the absolute-angle inertia matrix, u = u_cos_ cos θ3 − u_sin_ sin θ3,
+  // v (θ3 + θ4) and w (θ4) alike; kg·m².
+  double u_cos_ = 0.0;
+  double u_sin_ = 0.0;
+  double v_cos_ = 0.0;
+  double v_sin_ = 0.0;
+  double w_cos_ = 0.0;
+  double w_sin_ = 0.0;
+  // ∂V/∂φ_i = g_cos_[i] cos φ_i − g_sin_[i] sin φ_i, N·m.
+  std::array<double, 3> g_cos_{};
+  std::array<double, 3> g_sin_{};
+  std::array<double, 3> length_m_{};  // a2, a3, a4
+  std::array<double, 3> friction_{};  // B, N·m·s/rad
 };
+
+inline ArmTrig ArmModel::trig(const Vec3& q) noexcept {
+  ArmTrig t;
+  const double phi0 = q[0];
+  const double phi1 = q[0] + q[1];
+  const double phi2 = q[0] + q[1] + q[2];
+  t.sin_phi[0] = std::sin(phi0);
+  t.cos_phi[0] = std::cos(phi0);
+  t.sin_phi[1] = std::sin(phi1);
+  t.cos_phi[1] = std::cos(phi1);
+  t.sin_phi[2] = std::sin(phi2);
+  t.cos_phi[2] = std::cos(phi2);
+  const auto& s = t.sin_phi;
+  const auto& c = t.cos_phi;
+  // θ3 = φ1 − φ0, θ4 = φ2 − φ1, θ3 + θ4 = φ2 − φ0.
+  t.sin_stick = s[1] * c[0] - c[1] * s[0];
+  t.cos_stick = c[1] * c[0] + s[1] * s[0];
+  t.sin_bucket = s[2] * c[1] - c[2] * s[1];
+  t.cos_bucket = c[2] * c[1] + s[2] * s[1];
+  t.sin_stick_bucket = s[2] * c[0] - c[2] * s[0];
+  t.cos_stick_bucket = c[2] * c[0] + s[2] * s[0];
+  return t;
+}
+
+// D(θ) = Jᵀ Dφ J with Dφ = [d00 u v; u d11 w; v w d22] and J the lower-triangular ones.
+inline Mat3 ArmModel::inertia(const ArmTrig& t) const noexcept {
+  const double u = u_cos_ * t.cos_stick - u_sin_ * t.sin_stick;
+  const double v = v_cos_ * t.cos_stick_bucket - v_sin_ * t.sin_stick_bucket;
+  const double w = w_cos_ * t.cos_bucket - w_sin_ * t.sin_bucket;
+  Mat3 d;
+  d(2, 2) = d22_;
+  d(1, 2) = d22_ + w;
+  d(0, 2) = d22_ + w + v;
+  d(1, 1) = d11_ + d22_ + 2.0 * w;
+  d(0, 1) = d11_ + d22_ + 2.0 * w + u + v;
+  d(0, 0) = d00_ + d11_ + d22_ + 2.0 * (u + v + w);
+  d(1, 0) = d(0, 1);
+  d(2, 0) = d(0, 2);
+  d(2, 1) = d(1, 2);
+  return d;
+}
+
+// Christoffel closed form in absolute angular velocities ω = J θ̇: with u' = du/dθ3 (and v', w'),
+//   hφ = [u' ω1² + v' ω2², −u' ω0² + w' ω2², −v' ω0² − w' ω1²],   C θ̇ = Jᵀ hφ.
+inline Vec3 ArmModel::coriolis_torque(const ArmTrig& t, const Vec3& qd) const noexcept {
+  const double du = -(u_cos_ * t.sin_stick + u_sin_ * t.cos_stick);
+  const double dv = -(v_cos_ * t.sin_stick_bucket + v_sin_ * t.cos_stick_bucket);
+  const double dw = -(w_cos_ * t.sin_bucket + w_sin_ * t.cos_bucket);
+  const double w0 = qd[0];
+  const double w1 = qd[0] + qd[1];
+  const double w2 = qd[0] + qd[1] + qd[2];
+  const double w0_sq = w0 * w0;
+  const double w1_sq = w1 * w1;
+  const double w2_sq = w2 * w2;
+  const double h0 = du * w1_sq + dv * w2_sq;
+  const double h1 = -du * w0_sq + dw * w2_sq;
+  const double h2 = -dv * w0_sq - dw * w1_sq;
+  return Vec3{h0 + h1 + h2, h1 + h2, h2};
+}
+
+inline Vec3 ArmModel::gravity(const ArmTrig& t) const noexcept {
+  const double g0 = g_cos_[0] * t.cos_phi[0] - g_sin_[0] * t.sin_phi[0];
+  const double g1 = g_cos_[1] * t.cos_phi[1] - g_sin_[1] * t.sin_phi[1];
+  const double g2 = g_cos_[2] * t.cos_phi[2] - g_sin_[2] * t.sin_phi[2];
+  return Vec3{g0 + g1 + g2, g1 + g2, g2};
+}
+
+inline Vec2 ArmModel::tip_position(const ArmTrig& t) const noexcept {
+  const double x0 = length_m_[0] * t.cos_phi[0];
+  const double y0 = length_m_[0] * t.sin_phi[0];
+  const double x1 = x0 + length_m_[1] * t.cos_phi[1];
+  const double y1 = y0 + length_m_[1] * t.sin_phi[1];
+  return Vec2{x1 + length_m_[2] * t.cos_phi[2], y1 + length_m_[2] * t.sin_phi[2]};
+}
+
+inline Mat23 ArmModel::tip_jacobian(const ArmTrig& t) const noexcept {
+  const Vec2 e0{-length_m_[0] * t.sin_phi[0], length_m_[0] * t.cos_phi[0]};
+  const Vec2 e1{-length_m_[1] * t.sin_phi[1], length_m_[1] * t.cos_phi[1]};
+  const Vec2 e2{-length_m_[2] * t.sin_phi[2], length_m_[2] * t.cos_phi[2]};
+  Mat23 j;
+  j.col(2) = e2;
+  j.col(1) = e1 + e2;
+  j.col(0) = e0 + e1 + e2;
+  return j;
+}
+
+// D = L diag(d) Lᵀ; D is symmetric positive definite (d00, d11, d22 > 0 and the Lagrangian form),
+// so every pivot is positive.
+inline Vec3 ArmModel::solve_spd(const Mat3& d, const Vec3& b) noexcept {
+  const double p0 = d(0, 0);
+  const double l10 = d(1, 0) / p0;
+  const double l20 = d(2, 0) / p0;
+  const double p1 = d(1, 1) - l10 * d(1, 0);
+  const double l21 = (d(2, 1) - l20 * d(1, 0)) / p1;
+  const double p2 = d(2, 2) - l20 * d(2, 0) - l21 * (d(2, 1) - l20 * d(1, 0));
+  const double y0 = b[0];
+  const double y1 = b[1] - l10 * y0;
+  const double y2 = b[2] - l20 * y0 - l21 * y1;
+  const double x2 = y2 / p2;
+  const double x1 = y1 / p1 - l21 * x2;
+  const double x0 = y0 / p0 - l10 * x1 - l20 * x2;
+  return Vec3{x0, x1, x2};
+}
+
+inline Vec3 ArmModel::forward_dynamics(const ArmTrig& t, const Vec3& qd, const Vec3& torque_Nm,
+                                       const Vec3& external_torque_Nm) const noexcept {
+  const Vec3 friction_torque{friction_[0] * qd[0], friction_[1] * qd[1], friction_[2] * qd[2]};
+  const Vec3 rhs =
+      torque_Nm + external_torque_Nm - coriolis_torque(t, qd) - gravity(t) - friction_torque;
+  return solve_spd(inertia(t), rhs);
+}
 
 }  // namespace exc::sim

@@ -73,6 +73,9 @@ class SoilModel {
   [[nodiscard]] SoilForce force(const Vec3& q, const Vec3& qd) const noexcept;
   /// τ = Jᵀ F, N·m.
   [[nodiscard]] Vec3 joint_torque(const Vec3& q, const Vec3& qd) const noexcept;
+  /// Same from precomputed trigonometry (ArmModel::trig(q)); skips the Jacobian when the tip is
+  /// above the ground line.
+  [[nodiscard]] Vec3 joint_torque(const ArmTrig& trig, const Vec3& qd) const noexcept;
 
  private:
   SoilParameters parameters_;
