@@ -83,6 +83,7 @@ TEST(AppOptions, EveryBadValueNamesTheOptionAndTheRange) {
       {{"--encoder-deadline", "1.0"}, "--encoder-deadline"},
       {{"--encoder-missing-max", "0"}, "--encoder-missing-max"},
       {{"--overrun-storm-max", "-1"}, "--overrun-storm-max"},
+      {{"--encoder-stale-max", "1001"}, "--encoder-stale-max"},
       {{"--rate-hz"}, "--rate-hz: missing value"},
       {{"--no-rt=yes"}, "--no-rt: takes no value"},
       {{"--frobnicate"}, "unknown option '--frobnicate'"},

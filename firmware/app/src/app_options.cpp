@@ -69,6 +69,8 @@ std::string_view usage() noexcept {
          "0.05..0.95 (default 0.5)\n"
          "  --encoder-missing-max N  supervisor: fault after N+1 cycles without an encoder "
          "sample, 1..1000 (default 5)\n"
+         "  --encoder-stale-max N  supervisor: fault after N+1 consecutive stale encoder "
+         "samples, 0..1000 (default 3)\n"
          "  --overrun-storm-max N  supervisor: fault beyond N overruns in 1000 cycles, "
          "0..100000 (default 10)\n";
 }
@@ -149,7 +151,7 @@ std::string parse_arguments(const std::vector<std::string>& arguments, AppOption
                                : options.encoder_deadline_fraction) = *number;
     } else if (arg == "--cycles" || arg == "--priority" || arg == "--cpu" ||
                arg == "--hold-cycles" || arg == "--encoder-missing-max" ||
-               arg == "--overrun-storm-max") {
+               arg == "--encoder-stale-max" || arg == "--overrun-storm-max") {
       if (!take()) {
         return missing();
       }
@@ -172,6 +174,11 @@ std::string parse_arguments(const std::vector<std::string>& arguments, AppOption
           return range_message(arg, value, "1..1000 cycles");
         }
         options.encoder_missing_cycles_max = static_cast<std::uint32_t>(*number);
+      } else if (arg == "--encoder-stale-max") {
+        if (*number < 0 || *number > 1000) {
+          return range_message(arg, value, "0..1000 samples");
+        }
+        options.encoder_stale_count_max = static_cast<std::uint32_t>(*number);
       } else if (arg == "--overrun-storm-max") {
         if (*number < 0 || *number > 100000) {
           return range_message(arg, value, "0..100000 overruns per window");

@@ -141,12 +141,14 @@ void write_telemetry(const std::string& path, const exc::fw::AppOptions& options
   std::fprintf(out,
                "  \"rate_hz\": %.3f,\n  \"period_ns\": %lld,\n  \"encoder_deadline_ns\": %lld,\n"
                "  \"controller\": \"%s\",\n  \"trajectory_cycles\": %u,\n"
-               "  \"encoder_missing_cycles_max\": %u,\n  \"overruns_in_window_max\": %u,\n",
+               "  \"encoder_missing_cycles_max\": %u,\n  \"overruns_in_window_max\": %u,\n"
+               "  \"encoder_stale_count_max\": %u,\n",
                options.rate_hz, static_cast<long long>(executive.config().period_ns),
                static_cast<long long>(executive.config().encoder_deadline_offset_ns),
                options.controller.c_str(), options.cycles,
                executive.config().supervisor.encoder_missing_cycles_max,
-               executive.config().supervisor.overruns_in_window_max);
+               executive.config().supervisor.overruns_in_window_max,
+               executive.config().supervisor.encoder_stale_count_max);
   std::fprintf(out,
                "  \"realtime\": {\"requested\": %s, \"memory_locked\": %s, \"fifo\": %s, "
                "\"priority\": %d, \"affinity_set\": %s, \"cpu\": %d, \"timer_slack_set\": %s, "
@@ -367,6 +369,7 @@ int main(int argc, char** argv) {
     options.cycles = file.config.trajectory.cycle_count;
     options.encoder_missing_cycles_max = file.config.supervisor.encoder_missing_cycles_max;
     options.overruns_in_window_max = file.config.supervisor.overruns_in_window_max;
+    options.encoder_stale_count_max = file.config.supervisor.encoder_stale_count_max;
   } else if (config_arguments.check_only) {
     std::fprintf(stderr, "excavator-fw: --check-config needs --config FILE.toml\n");
     return 2;
@@ -426,6 +429,7 @@ int main(int argc, char** argv) {
   }
   config.supervisor.encoder_missing_cycles_max = options.encoder_missing_cycles_max;
   config.supervisor.overruns_in_window_max = options.overruns_in_window_max;
+  config.supervisor.encoder_stale_count_max = options.encoder_stale_count_max;
   if (const std::string_view error = exc::fw::validate(config); !error.empty()) {
     std::fprintf(stderr, "excavator-fw: configuration (from --rate-hz/--cycles): %.*s\n",
                  static_cast<int>(error.size()), error.data());

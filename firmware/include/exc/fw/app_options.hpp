@@ -28,6 +28,8 @@ struct AppOptions {
   std::uint32_t encoder_missing_cycles_max = 5;
   /// --overrun-storm-max: SupervisorConfig::overruns_in_window_max, 0..100000 [overruns/window]
   std::uint32_t overruns_in_window_max = 10;
+  /// --encoder-stale-max: SupervisorConfig::encoder_stale_count_max, 0..1000 [samples]
+  std::uint32_t encoder_stale_count_max = 3;
   bool help = false;  ///< --help
 };
 
