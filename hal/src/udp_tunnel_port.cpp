@@ -123,11 +123,15 @@ UdpTunnelPort::OpenResult UdpTunnelPort::open(const UdpTunnelConfig& config, con
     return result;
   }
   const int enable = 1;
-  if (::setsockopt(fd, SOL_SOCKET, SO_TIMESTAMPNS, &enable, sizeof(enable)) != 0 ||
-      ::setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &enable, sizeof(enable)) != 0) {
-    result.error = std::string("udp: setsockopt failed: ") + errno_text(errno);
-    ::close(fd);
-    return result;
+  // Kernel receive timestamps and overflow counts are a bonus: an environment without them
+  // (qemu-user answers ENOPROTOOPT) keeps working with arrival times from the port's clock.
+  for (const int option : {SO_TIMESTAMPNS, SO_RXQ_OVFL}) {
+    if (::setsockopt(fd, SOL_SOCKET, option, &enable, sizeof(enable)) != 0 &&
+        errno != ENOPROTOOPT) {
+      result.error = std::string("udp: setsockopt failed: ") + errno_text(errno);
+      ::close(fd);
+      return result;
+    }
   }
   sockaddr_in local{};
   local.sin_family = AF_INET;
