@@ -32,8 +32,12 @@ double ArmPlant::total_energy() const noexcept {
 }
 
 Vec3 ArmPlant::acceleration(const Vec3& q, const Vec3& qd, const Vec3& torque_Nm) const noexcept {
-  // One trigonometry evaluation shared by the dynamics and the soil's tip kinematics.
-  const ArmTrig t = ArmModel::trig(q);
+  return acceleration(ArmModel::trig(q), q, qd, torque_Nm);
+}
+
+// One trigonometry evaluation shared by the dynamics and the soil's tip kinematics.
+Vec3 ArmPlant::acceleration(const ArmTrig& t, const Vec3& q, const Vec3& qd,
+                            const Vec3& torque_Nm) const noexcept {
   Vec3 external = disturbance_Nm_ + soil_.joint_torque(t, qd);
   if (options_.end_stops_enabled) {
     external += model_.end_stop_torque(q, qd);
@@ -54,15 +58,27 @@ bool ArmPlant::step(const Vec3& torque_Nm, double dt_s) noexcept {
   const double h = dt_s / static_cast<double>(count);
   Vec3 q = state_.position_rad;
   Vec3 v = state_.velocity_rad_s;
+  // Trigonometry: exact (libm) at each substep start, where the first substep reuses trig_ of the
+  // current state; the three inner stages shift it by the small stage offset (trig_shifted).
+  ArmTrig t1 = trig_;
   for (std::int64_t i = 0; i < count; ++i) {
-    const Vec3 k1v = acceleration(q, v, torque_Nm);
+    if (i > 0) {
+      t1 = ArmModel::trig(q);
+    }
+    const Vec3 k1v = acceleration(t1, q, v, torque_Nm);
     const Vec3 k1q = v;
     const Vec3 k2q = v + 0.5 * h * k1v;
-    const Vec3 k2v = acceleration(q + 0.5 * h * k1q, k2q, torque_Nm);
+    const Vec3 d2 = 0.5 * h * k1q;
+    const Vec3 q2 = q + d2;
+    const Vec3 k2v = acceleration(ArmModel::trig_shifted(t1, q2, d2), q2, k2q, torque_Nm);
     const Vec3 k3q = v + 0.5 * h * k2v;
-    const Vec3 k3v = acceleration(q + 0.5 * h * k2q, k3q, torque_Nm);
+    const Vec3 d3 = 0.5 * h * k2q;
+    const Vec3 q3 = q + d3;
+    const Vec3 k3v = acceleration(ArmModel::trig_shifted(t1, q3, d3), q3, k3q, torque_Nm);
     const Vec3 k4q = v + h * k3v;
-    const Vec3 k4v = acceleration(q + h * k3q, k4q, torque_Nm);
+    const Vec3 d4 = h * k3q;
+    const Vec3 q4 = q + d4;
+    const Vec3 k4v = acceleration(ArmModel::trig_shifted(t1, q4, d4), q4, k4q, torque_Nm);
     q += (h / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
     v += (h / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
   }
@@ -74,9 +90,9 @@ bool ArmPlant::step(const Vec3& torque_Nm, double dt_s) noexcept {
 }
 
 void ArmPlant::refresh_outputs() noexcept {
-  const ArmTrig t = ArmModel::trig(state_.position_rad);
-  const Mat23 j = model_.tip_jacobian(t);
-  soil_force_ = soil_.force(model_.tip_position(t), j * state_.velocity_rad_s);
+  trig_ = ArmModel::trig(state_.position_rad);
+  const Mat23 j = model_.tip_jacobian(trig_);
+  soil_force_ = soil_.force(model_.tip_position(trig_), j * state_.velocity_rad_s);
   soil_torque_Nm_ =
       soil_.parameters().enabled ? Vec3(j.transpose() * soil_force_.force_N) : Vec3::Zero();
 }

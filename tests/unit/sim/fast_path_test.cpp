@@ -50,6 +50,28 @@ TEST_P(FastPath, TrigMatchesDirectSinesAndCosines) {
   }
 }
 
+TEST_P(FastPath, ShiftedTrigMatchesExactTrigAndFallsBackForLargeShifts) {
+  std::mt19937 rng(23);
+  const ArmParameters p = parameter_set(GetParam()).value();
+  double worst = 0.0;
+  for (int n = 0; n < 1000; ++n) {
+    const Vec3 base = random_position(rng, p);
+    // Shifts up to the Taylor bound (per link angle) and beyond it (fallback path).
+    const Vec3 delta = random_vector(rng, n % 2 == 0 ? 0.03 : 0.5);
+    const Vec3 q = base + delta;
+    const ArmTrig shifted = ArmModel::trig_shifted(ArmModel::trig(base), q, delta);
+    const ArmTrig exact = ArmModel::trig(q);
+    for (std::size_t i = 0; i < 3; ++i) {
+      worst = std::max(worst, std::abs(shifted.sin_phi[i] - exact.sin_phi[i]));
+      worst = std::max(worst, std::abs(shifted.cos_phi[i] - exact.cos_phi[i]));
+    }
+    worst = std::max(worst, std::abs(shifted.sin_stick_bucket - exact.sin_stick_bucket));
+    worst = std::max(worst, std::abs(shifted.cos_bucket - exact.cos_bucket));
+  }
+  // A few ulp of values ≤ 1, plus the rounding of q = base + δ (|q| < 5 rad).
+  EXPECT_LT(worst, 4e-15);
+}
+
 TEST_P(FastPath, CoriolisTorqueEqualsChristoffelMatrixTimesVelocity) {
   std::mt19937 rng(11);
   const ArmModel model(parameter_set(GetParam()).value());
@@ -107,6 +129,37 @@ TEST_P(FastPath, PlantAccelerationMatchesTermByTermReference) {
     ASSERT_LE((fast - reference).norm(), 1e-9 * (reference.norm() + 1.0)) << "sample " << n;
   }
   EXPECT_GT(in_soil, 100);  // the soil branch was exercised
+}
+
+TEST_P(FastPath, PlantStepMatchesPlainRk4WithExactTrig) {
+  // Reference RK4 with plant.acceleration() (exact trig at every stage) over 200 ms of a digging
+  // motion; the plant's step() shares and shifts the trigonometry instead.
+  const ArmParameters p = parameter_set(GetParam()).value();
+  ArmPlant plant(p, SoilParameters{});
+  const ArmState start{Vec3{0.3, -1.6, -0.9}, Vec3{0.1, 0.2, -0.3}};
+  plant.set_state(start);
+  Vec3 q = start.position_rad;
+  Vec3 v = start.velocity_rad_s;
+  const Vec3 torque = plant.model().gravity(q) + Vec3{2.0e4, -1.0e4, 3.0e3};
+  const double h = 0.5e-3;
+  for (int n = 0; n < 200; ++n) {
+    ASSERT_TRUE(plant.step(torque, 1e-3));
+    for (int sub = 0; sub < 10; ++sub) {  // default max_substep_s = 1e-4
+      const double hs = h / 5.0;
+      const Vec3 k1v = plant.acceleration(q, v, torque);
+      const Vec3 k1q = v;
+      const Vec3 k2q = v + 0.5 * hs * k1v;
+      const Vec3 k2v = plant.acceleration(q + 0.5 * hs * k1q, k2q, torque);
+      const Vec3 k3q = v + 0.5 * hs * k2v;
+      const Vec3 k3v = plant.acceleration(q + 0.5 * hs * k2q, k3q, torque);
+      const Vec3 k4q = v + hs * k3v;
+      const Vec3 k4v = plant.acceleration(q + hs * k3q, k4q, torque);
+      q += (hs / 6.0) * (k1q + 2.0 * k2q + 2.0 * k3q + k4q);
+      v += (hs / 6.0) * (k1v + 2.0 * k2v + 2.0 * k3v + k4v);
+    }
+  }
+  EXPECT_LE((plant.state().position_rad - q).norm(), 1e-11);
+  EXPECT_LE((plant.state().velocity_rad_s - v).norm(), 1e-9);
 }
 
 INSTANTIATE_TEST_SUITE_P(Sets, FastPath,

@@ -54,6 +54,21 @@ struct ArmTrig {
   double cos_stick_bucket = 1.0;
 };
 
+namespace detail {
+/// Relative-angle sines and cosines from the absolute ones: θ3 = φ1 − φ0, θ4 = φ2 − φ1,
+/// θ3 + θ4 = φ2 − φ0.
+inline void fill_relative(ArmTrig& t) noexcept {
+  const auto& s = t.sin_phi;
+  const auto& c = t.cos_phi;
+  t.sin_stick = s[1] * c[0] - c[1] * s[0];
+  t.cos_stick = c[1] * c[0] + s[1] * s[0];
+  t.sin_bucket = s[2] * c[1] - c[2] * s[1];
+  t.cos_bucket = c[2] * c[1] + s[2] * s[1];
+  t.sin_stick_bucket = s[2] * c[0] - c[2] * s[0];
+  t.cos_stick_bucket = c[2] * c[0] + s[2] * s[0];
+}
+}  // namespace detail
+
 /// Constant model: parameters in, dynamics terms out. Cheap to copy.
 class ArmModel {
  public:
@@ -101,6 +116,12 @@ class ArmModel {
   // ---- Fast path: the same terms from precomputed trigonometry (results equal to round-off).
   /// Sines and cosines of θ (three sincos).
   [[nodiscard]] static ArmTrig trig(const Vec3& q) noexcept;
+  /// trig(q) for q = base position + delta_q, from base = trig(base position) by the angle-addition
+  /// formulas with a Taylor sin/cos of the small shift (no libm call; within a few ulp of trig(q)).
+  /// Falls back to trig(q) when a link angle moves by more than kTrigShiftMax_rad.
+  [[nodiscard]] static ArmTrig trig_shifted(const ArmTrig& base, const Vec3& q,
+                                            const Vec3& delta_q) noexcept;
+  static constexpr double kTrigShiftMax_rad = 0.1;
   /// D(θ), kg·m².
   [[nodiscard]] Mat3 inertia(const ArmTrig& t) const noexcept;
   /// Coriolis and centrifugal torque C(θ, θ̇)·θ̇, N·m.
@@ -149,15 +170,41 @@ inline ArmTrig ArmModel::trig(const Vec3& q) noexcept {
   t.cos_phi[1] = std::cos(phi1);
   t.sin_phi[2] = std::sin(phi2);
   t.cos_phi[2] = std::cos(phi2);
-  const auto& s = t.sin_phi;
-  const auto& c = t.cos_phi;
-  // θ3 = φ1 − φ0, θ4 = φ2 − φ1, θ3 + θ4 = φ2 − φ0.
-  t.sin_stick = s[1] * c[0] - c[1] * s[0];
-  t.cos_stick = c[1] * c[0] + s[1] * s[0];
-  t.sin_bucket = s[2] * c[1] - c[2] * s[1];
-  t.cos_bucket = c[2] * c[1] + s[2] * s[1];
-  t.sin_stick_bucket = s[2] * c[0] - c[2] * s[0];
-  t.cos_stick_bucket = c[2] * c[0] + s[2] * s[0];
+  detail::fill_relative(t);
+  return t;
+}
+
+inline ArmTrig ArmModel::trig_shifted(const ArmTrig& base, const Vec3& q,
+                                      const Vec3& delta_q) noexcept {
+  const std::array<double, 3> shift{delta_q[0], delta_q[0] + delta_q[1],
+                                    delta_q[0] + delta_q[1] + delta_q[2]};
+  for (const double d : shift) {
+    if (!(std::abs(d) <= kTrigShiftMax_rad)) {
+      return trig(q);  // large (or non-finite) shift: exact evaluation
+    }
+  }
+  ArmTrig t;
+  for (std::size_t i = 0; i < 3; ++i) {
+    // |d| ≤ 0.1: the first omitted Taylor terms are d¹¹/11! < 3e-19 and d¹²/12! < 3e-21.
+    const double d = shift[i];
+    const double d2 = d * d;
+    // Horner form with the reciprocals as constants (multiplications, no divisions).
+    const double sin_d =
+        d * (1.0 -
+             d2 * (1.0 / 6.0) *
+                 (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0) * (1.0 - d2 * (1.0 / 72.0)))));
+    const double one_minus_cos_d =
+        d2 * 0.5 *
+        (1.0 -
+         d2 * (1.0 / 12.0) *
+             (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0) * (1.0 - d2 * (1.0 / 90.0)))));
+    const double s0 = base.sin_phi[i];
+    const double c0 = base.cos_phi[i];
+    // sin(φ + d) = sin φ + (cos φ sin d − sin φ (1 − cos d)), cos alike.
+    t.sin_phi[i] = s0 + (c0 * sin_d - s0 * one_minus_cos_d);
+    t.cos_phi[i] = c0 - (s0 * sin_d + c0 * one_minus_cos_d);
+  }
+  detail::fill_relative(t);
   return t;
 }
 

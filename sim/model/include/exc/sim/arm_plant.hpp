@@ -50,6 +50,9 @@ class ArmPlant {
 
  private:
   void refresh_outputs() noexcept;
+  /// acceleration() with the trigonometry of q already computed.
+  [[nodiscard]] Vec3 acceleration(const ArmTrig& trig, const Vec3& q, const Vec3& qd,
+                                  const Vec3& torque_Nm) const noexcept;
 
   ArmModel model_;
   SoilModel soil_;
@@ -59,6 +62,7 @@ class ArmPlant {
   Vec3 disturbance_Nm_ = Vec3::Zero();
   Vec3 soil_torque_Nm_ = Vec3::Zero();
   SoilForce soil_force_;
+  ArmTrig trig_;  ///< ArmModel::trig(state_.position_rad), kept by refresh_outputs()
 };
 
 }  // namespace exc::sim
