@@ -21,9 +21,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 JOINTS = ("boom", "stick", "bucket")
 LIMITS_NM = (5.0e5, 2.5e5, 8.0e4)
-ORDER = ("adaptive-paper", "adaptive", "adaptive-lockstep", "pd", "computed-torque")
-COLOURS = {"adaptive-paper": "tab:orange", "adaptive": "tab:blue",
-           "adaptive-lockstep": "tab:green", "pd": "tab:red", "computed-torque": "tab:gray"}
+ORDER = ("adaptive-paper", "adaptive", "pd", "pd-paper", "computed-torque")
+COLOURS = {"adaptive-paper": "tab:orange", "adaptive": "tab:blue", "pd": "tab:red",
+           "pd-paper": "tab:purple", "computed-torque": "tab:gray"}
 
 
 def read_series(path):
@@ -128,7 +128,7 @@ def main(argv):
                 series[run["controller"]] = read_series(path)
         if not series:
             continue
-        adaptive = next((c for c in ("adaptive-lockstep", "adaptive", "adaptive-paper")
+        adaptive = next((c for c in ("adaptive", "adaptive-paper")
                          if c in series), None)
         columns = [c for c in (adaptive, "pd") if c in series] or list(series)[:1]
         targets = [

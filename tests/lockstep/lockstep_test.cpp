@@ -55,7 +55,7 @@ TEST(Lockstep, OptionsAreValidated) {
 TEST(Lockstep, SameOptionsGiveBitIdenticalSeries) {
   LockstepOptions options;
   options.case_number = 3;
-  options.controller = "adaptive-lockstep";
+  options.controller = "adaptive";
   LockstepSimulation first(options);
   const LockstepResult a = first.run();
   LockstepSimulation second(options);
@@ -144,25 +144,24 @@ TEST(Lockstep, PdErrorGrowsFromCase1To2To3) {
 TEST(Lockstep, AdaptiveBeatsPdInCases2And3) {
   for (int c : {2, 3}) {
     SCOPED_TRACE(c);
+    // pd: PdConfig::matching(tuned()), the same K and Υ, so the ratio isolates the adaptive terms.
     const LockstepResult pd = run(c, "pd");
     const LockstepResult adaptive = run(c, "adaptive");
-    const LockstepResult retuned = run(c, "adaptive-lockstep");
     for (std::size_t j = 0; j < 3; ++j) {
       SCOPED_TRACE(j);
-      EXPECT_LT(adaptive.metrics.max_abs_error_rad[j], pd.metrics.max_abs_error_rad[j]);
-      // The re-tuned law: the brief's targets, ≤ 0.005 rad and ≥ 10× below the PD.
-      EXPECT_LE(retuned.metrics.max_abs_error_rad[j], 0.005);
-      EXPECT_LT(10.0 * retuned.metrics.max_abs_error_rad[j], pd.metrics.max_abs_error_rad[j]);
-      EXPECT_LE(retuned.metrics.peak_torque_Nm[j], exc::hal::kTorqueLimits_Nm[j]);
+      // The shipped law with the shipped estimator: ≤ 0.005 rad and ≥ 10× below the PD.
+      EXPECT_LE(adaptive.metrics.max_abs_error_rad[j], 0.005);
+      EXPECT_LT(10.0 * adaptive.metrics.max_abs_error_rad[j], pd.metrics.max_abs_error_rad[j]);
+      EXPECT_LE(adaptive.metrics.peak_torque_Nm[j], exc::hal::kTorqueLimits_Nm[j]);
     }
-    EXPECT_EQ(retuned.metrics.rho_hat_final.size(), exc::fw::kAdaptiveTermCount);
+    EXPECT_EQ(adaptive.metrics.rho_hat_final.size(), exc::fw::kAdaptiveTermCount);
     EXPECT_TRUE(pd.metrics.rho_hat_final.empty());
   }
 }
 
 TEST(Lockstep, ComputedTorqueWithTheExactModelHasTheSmallestError) {
   const LockstepResult ideal = run(3, "computed-torque");
-  for (const char* other : {"adaptive-paper", "adaptive", "adaptive-lockstep", "pd"}) {
+  for (const char* other : {"adaptive-paper", "adaptive", "pd", "pd-paper"}) {
     SCOPED_TRACE(other);
     const LockstepResult result = run(3, other);
     EXPECT_LT(worst(ideal), worst(result));

@@ -37,9 +37,11 @@ RobustAdaptiveConfig RobustAdaptiveConfig::tuned() noexcept {
   // Reasons and the stability margin for each value: docs/controller.md, "The tuned variant".
   RobustAdaptiveConfig config;
   config.name = "adaptive";
-  config.inertia_scale_kg_m2 = Vec3(7.0e4, 5.0e3, 5.0e2);
+  // Re-tuned on the lockstep plant (docs/controller.md, "Lockstep tuning"); needs the estimator
+  // at its default 2π·150 rad/s.
+  config.inertia_scale_kg_m2 = Vec3(3.5e4, 2.5e3, 5.0e2);
   config.gain_K = 10.0 * config.inertia_scale_kg_m2;  // K_i/m_i = 10 1/s
-  config.upsilon_1_s = Vec3::Constant(30.0);
+  config.upsilon_1_s = Vec3(30.0, 100.0, 200.0);
   // Terms: ‖ÿ‖ [rad/s²], ‖ẏ‖ [rad/s], ‖θ̇‖‖ẏ‖ [rad²/s²], ‖θ̇‖ [rad/s], 1, 1.
   config.eta = {2.0, 5.0, 5.0, 5.0, 100.0, 100.0};
   config.eta_leak_1_s.fill(0.01);

@@ -26,9 +26,10 @@ std::unique_ptr<exc::fw::ControlLaw> make_law(const LockstepOptions& options,
     const SoilModel soil_model(soil, model);
     return std::make_unique<ComputedTorqueLaw>(model, soil_model, options.computed_torque);
   }
-  if (options.controller == "adaptive-lockstep") {
-    return exc::fw::make_control_law("adaptive",
-                                     options.adaptive_config.value_or(lockstep_tuned_config()));
+  if (options.controller == "pd-paper") {
+    exc::fw::PdConfig config = exc::fw::PdConfig::matching(exc::fw::RobustAdaptiveConfig::paper());
+    config.name = "pd-paper";
+    return std::make_unique<exc::fw::PdLaw>(config);
   }
   if (options.adaptive_config.has_value() && options.controller != "adaptive-paper") {
     return exc::fw::make_control_law(options.controller, *options.adaptive_config);
@@ -37,15 +38,6 @@ std::unique_ptr<exc::fw::ControlLaw> make_law(const LockstepOptions& options,
 }
 
 }  // namespace
-
-exc::fw::RobustAdaptiveConfig lockstep_tuned_config() noexcept {
-  exc::fw::RobustAdaptiveConfig config = exc::fw::RobustAdaptiveConfig::tuned();
-  config.name = "adaptive-lockstep";
-  config.inertia_scale_kg_m2 = exc::fw::Vec3(3.5e4, 2.5e3, 5.0e2);
-  config.gain_K = 10.0 * config.inertia_scale_kg_m2;
-  config.upsilon_1_s = exc::fw::Vec3(30.0, 100.0, 200.0);
-  return config;
-}
 
 std::optional<ArmParameters> case_parameters(int case_number, const LockstepOptions& options) {
   const std::optional<CaseDefinition> definition = case_definition(case_number);
@@ -67,7 +59,7 @@ std::string validate(const LockstepOptions& options) {
   }
   if (std::find(kLockstepControllers.begin(), kLockstepControllers.end(), options.controller) ==
       kLockstepControllers.end()) {
-    return "controller must be adaptive-paper, adaptive, adaptive-lockstep, pd or computed-torque";
+    return "controller must be adaptive-paper, adaptive, pd, pd-paper or computed-torque";
   }
   if (options.cycles < 2 || options.cycles > 1000) {
     return "cycles must be in [2, 1000] (errors are measured after the first cycle)";
@@ -142,8 +134,6 @@ LockstepSimulation::LockstepSimulation(const LockstepOptions& options)
   executive_config_.trajectory.cycle_count = options_.cycles;
   if (options_.estimator_bandwidth_rad_s) {
     executive_config_.estimator.bandwidth_rad_s = *options_.estimator_bandwidth_rad_s;
-  } else if (options_.controller == "adaptive-lockstep") {
-    executive_config_.estimator.bandwidth_rad_s = kLockstepTunedEstimatorBandwidth_rad_s;
   }
   if (options_.study_supervisor_limits) {
     executive_config_.supervisor.tracking_error_max_rad = {3.0, 3.0, 3.0};

@@ -23,13 +23,13 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: excavator-sim [--case 1|2|3|all]\n"
-    "                     [--controller adaptive-paper|adaptive|adaptive-lockstep|pd|"
+    "                     [--controller adaptive-paper|adaptive|pd|pd-paper|"
     "computed-torque|all]\n"
     "                     [--cycles N] [--out DIR] [--no-soil] [--alpha A2,A3,A4]\n"
     "                     [--csv-every N] [--substep S] [--no-plot]\n"
     "  --case        the paper's case (default all)\n"
-    "  --controller  control law (default all); adaptive-lockstep is the adaptive law re-tuned\n"
-    "                on this plant (docs/controller.md, \"Lockstep tuning\")\n"
+    "  --controller  control law (default all); pd has the same K and Upsilon as adaptive,\n"
+    "                pd-paper the paper's printed K and Upsilon = I (docs/results.md)\n"
     "  --cycles      digging cycles after the lead-in, >= 2 (default 2); errors are measured\n"
     "                after the first cycle\n"
     "  --out         output folder (default out/): results.json, case<N>_<controller>.csv, PNGs\n"

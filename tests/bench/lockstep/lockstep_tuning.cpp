@@ -25,6 +25,7 @@ exc::fw::Vec3 parse3(const char* text) {
 int main(int argc, char** argv) {
   std::vector<int> cases{1, 2, 3};
   exc::fw::RobustAdaptiveConfig config = exc::fw::RobustAdaptiveConfig::tuned();
+  const double tuned_k_per_m = config.gain_K(0) / config.inertia_scale_kg_m2(0);
   double k_per_m = -1.0;
   double eta_scale = 1.0;
   std::optional<double> est;
@@ -66,7 +67,7 @@ int main(int argc, char** argv) {
       alpha = std::array<double, 3>{a(0), a(1), a(2)};
     }
   }
-  const double kpm = k_per_m > 0 ? k_per_m : config.gain_K(0) / 7.0e4;
+  const double kpm = k_per_m > 0 ? k_per_m : tuned_k_per_m;
   config.gain_K = kpm * config.inertia_scale_kg_m2;
   for (double& eta : config.eta) {
     eta *= eta_scale;
@@ -81,9 +82,6 @@ int main(int argc, char** argv) {
     options.soil = soil;
     options.max_substep_s = substep_s;
     options.computed_torque.natural_frequency_rad_s = ct_omega;
-    if (controller == "adaptive-lockstep") {
-      options.adaptive_config.reset();  // the variant as defined, not tuned() with overrides
-    }
     if (const std::string error = exc::sim::validate(options); !error.empty()) {
       std::fprintf(stderr, "%s\n", error.c_str());
       return 2;

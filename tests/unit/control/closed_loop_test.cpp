@@ -126,13 +126,17 @@ TEST(ClosedLoop, TunedToleratesInertiaMismatch) {
   }
 }
 
-// The margin of the gain cap (docs/controller.md, "Stability margin"): the peak torque as g_max
-// grows. Up to 400 1/s the peaks stay well inside the limits; the printout shows where they reach
-// the limits (ringing on the quantisation noise through the velocity estimate's lag).
+// The margin of the gain cap (docs/controller.md, "Stability margin"): the peak torque after the
+// lead-in as g_max grows. Up to 2× the shipped cap (400 1/s) the peaks stay well inside the limits
+// (0.58 and 0.72 of the boom's with the lockstep tuning); beyond they approach the limits (ringing
+// on the quantisation noise through the velocity estimate). The whole-run peak is not a margin
+// any more: with m_boom = 3.5e4 (half the toy's 7e4) the boom saturates for a few ms while the arm
+// is released under full load at t = 0, for every cap.
 TEST(ClosedLoop, GainCapMargin) {
   const DiggingCycleConfig cycle = one_cycle();
   const DiggingTrajectory trajectory(cycle, cycle.waypoints_rad.back());
   const double duration_s = trajectory.total_time_s() + 1.0;
+  double previous_peak = 0.0;
   for (double cap : {200.0, 400.0, 600.0, 800.0}) {
     RobustAdaptiveConfig config = RobustAdaptiveConfig::tuned();
     config.max_robust_gain_1_s = cap;
@@ -148,8 +152,11 @@ TEST(ClosedLoop, GainCapMargin) {
         peak_after(2), result.max_abs_error_after_rad(0), result.max_abs_error_after_rad(1),
         result.max_abs_error_after_rad(2));
     if (cap <= 400.0) {
-      EXPECT_LT(peak_fraction.maxCoeff(), 0.8) << "g_max " << cap;
+      EXPECT_LT(peak_after.maxCoeff(), 0.8) << "g_max " << cap;
     }
+    // The margin shrinks as the cap grows: the after-lead-in peak rises with it.
+    EXPECT_GT(peak_after.maxCoeff(), previous_peak) << "g_max " << cap;
+    previous_peak = peak_after.maxCoeff();
   }
 }
 

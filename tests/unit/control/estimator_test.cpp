@@ -58,28 +58,35 @@ TEST(JointEstimator, CountsToRadians) {
 }
 
 // Bounds: one count is q = 2.4e-5 rad. The observer is type 2 (zero steady error on a ramp), so
-// what is left on a ramp is quantisation: position within ~q, velocity noise ~β/T·q ≈ 1e-3 rad/s
-// for ω = 2π·60 rad/s (β = (1 − e^{−ωT})² ≈ 0.096).
+// what is left on a ramp is quantisation: position within ~q, velocity noise ~β/T·q, 8.9e-3 rad/s
+// at the default ω = 2π·150 rad/s (β = (1 − e^{−ωT})² = 0.373; it was 2.4e-3 at 2π·60).
+double quantisation_velocity_noise_rad_s() {
+  const double pole = std::exp(-EstimatorConfig{}.bandwidth_rad_s * kPeriod_s);
+  return (1.0 - pole) * (1.0 - pole) / kPeriod_s * kRadiansPerCount;
+}
+
 TEST(JointEstimator, TracksRampsFromQuantisedCounts) {
   const Vec3 start(0.2, -1.0, -1.5);
   const Vec3 speed(0.6, -0.8, 1.2);  // the speed limits
   const auto position = [&](double t_s) -> Vec3 { return start + t_s * speed; };
   const auto velocity = [&](double /*t_s*/) -> Vec3 { return speed; };
   const TrackingErrors errors = track(position, velocity, 1.0, 0.1);
-  std::printf("ramp: max position error %.3g rad, max velocity error %.3g rad/s\n",
-              errors.position_rad.maxCoeff(), errors.velocity_rad_s.maxCoeff());
+  const double noise = quantisation_velocity_noise_rad_s();
+  std::printf("ramp: max position error %.3g rad, max velocity error %.3g rad/s (β/T·q %.3g)\n",
+              errors.position_rad.maxCoeff(), errors.velocity_rad_s.maxCoeff(), noise);
   EXPECT_LT(errors.position_rad.maxCoeff(), 2.0 * kRadiansPerCount);
-  EXPECT_LT(errors.velocity_rad_s.maxCoeff(), 5e-3);
+  EXPECT_LT(errors.velocity_rad_s.maxCoeff(), 1.5 * noise);
 }
 
 // A sine θ = A sin(ω0 t). Position: the error transfer is s²/(s + ω)², so the lag error is about
-// (ω0/ω)²·A. Velocity: v̂/(s·θ) = ω²/(s + ω)², a low-pass with group delay 2/ω (5.3 ms at
-// ω = 2π·60 in continuous time; the discrete loop at 1 kHz has 4.87 ms, from its z-transfer
-// function, docs/controller.md): compared with the true velocity delayed by 2/ω only the amplitude
-// droop ≈ (ω0/ω)²·Aω0 and the quantisation noise (~2.5e-3 rad/s, see the ramp) remain.
+// (ω0/ω)²·A. Velocity: v̂/(s·θ) = ω²/(s + ω)², a low-pass with group delay 2/ω (2.12 ms at
+// ω = 2π·150 in continuous time; the discrete loop at 1 kHz has 1.78 ms, from its z-transfer
+// function, docs/controller.md): compared with the true velocity delayed by that only the
+// amplitude droop ≈ (ω0/ω)²·Aω0 and the quantisation noise (1.5·β/T·q, see the ramp) remain.
 TEST(JointEstimator, TracksSinesFromQuantisedCounts) {
   const double omega = EstimatorConfig{}.bandwidth_rad_s;
-  const double delay_s = 4.87e-3;
+  const double delay_s = 1.78e-3;
+  const double noise = quantisation_velocity_noise_rad_s();
   for (const auto& [frequency_hz, amplitude_rad] : {std::pair{0.5, 0.5}, std::pair{5.0, 0.02}}) {
     const double w = 2.0 * std::numbers::pi * frequency_hz;
     const double ratio_sq = (w / omega) * (w / omega);
@@ -99,9 +106,15 @@ TEST(JointEstimator, TracksSinesFromQuantisedCounts) {
         undelayed.velocity_rad_s.maxCoeff(), errors.velocity_rad_s.maxCoeff(), 1e3 * delay_s);
     EXPECT_LT(errors.position_rad.maxCoeff(),
               1.5 * ratio_sq * amplitude_rad + 2.0 * kRadiansPerCount);
-    EXPECT_LT(errors.velocity_rad_s.maxCoeff(), 1.5 * ratio_sq * amplitude_rad * w + 4e-3);
-    // and the delay is what makes most of the undelayed error:
-    EXPECT_LT(errors.velocity_rad_s.maxCoeff(), 0.5 * undelayed.velocity_rad_s.maxCoeff());
+    EXPECT_LT(errors.velocity_rad_s.maxCoeff(), 1.5 * ratio_sq * amplitude_rad * w + 1.5 * noise);
+    // and the delay is what makes most of the undelayed error where the lag (Aω0²·delay) is well
+    // above the noise: 35e-3 rad/s at 5 Hz; at 0.5 Hz it (8.8e-3) is about the noise.
+    const double lag_rad_s = amplitude_rad * w * w * delay_s;
+    if (lag_rad_s > 2.0 * noise) {
+      EXPECT_LT(errors.velocity_rad_s.maxCoeff(), 0.5 * undelayed.velocity_rad_s.maxCoeff());
+    } else {
+      EXPECT_LT(errors.velocity_rad_s.maxCoeff(), undelayed.velocity_rad_s.maxCoeff());
+    }
   }
 }
 
@@ -131,7 +144,7 @@ TEST(JointEstimator, FirstSampleInitialisesAndMissesArePredictedAndCounted) {
     estimate = estimator.update(missing, kPeriod_s);
     EXPECT_EQ(estimate.consecutive_misses[0], static_cast<std::uint32_t>(n));
     EXPECT_NEAR(estimate.state.position_rad(0), 0.1 + speed * t_s, 1e-4);
-    EXPECT_NEAR(estimate.state.velocity_rad_s(0), speed, 5e-3);
+    EXPECT_NEAR(estimate.state.velocity_rad_s(0), speed, 1.5 * quantisation_velocity_noise_rad_s());
   }
   t_s += kPeriod_s;
   estimate = estimator.update(quantised(Vec3(0.1 + speed * t_s, -1.0, -1.5)), kPeriod_s);

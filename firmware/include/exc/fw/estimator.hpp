@@ -21,10 +21,11 @@ struct EncoderSample {
 };
 
 struct EstimatorConfig {
-  /// ω: both observer poles at s = −ω (discrete z = exp(−ωT)) [rad/s]. The default 2π·60 Hz
-  /// keeps the velocity noise from quantisation near 1e-3 rad/s and the phase lag at the
-  /// controller's crossover (~165 rad/s) small; see docs/controller.md.
-  double bandwidth_rad_s = 2.0 * std::numbers::pi * 60.0;
+  /// ω: both observer poles at s = −ω (discrete z = exp(−ωT)) [rad/s]. The default 2π·150 Hz is
+  /// the bandwidth RobustAdaptiveConfig::tuned() was tuned with on the lockstep plant: at 2π·60
+  /// the velocity lag made that law limit-cycle at the torque limits. Price: quantisation noise
+  /// on the velocity ~9e-3 rad/s (β/T·q) instead of ~2e-3. docs/controller.md, "Lockstep tuning".
+  double bandwidth_rad_s = 2.0 * std::numbers::pi * 150.0;
 };
 
 /// Estimate returned by JointEstimator::update().

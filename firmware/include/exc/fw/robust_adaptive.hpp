@@ -55,8 +55,10 @@ struct RobustAdaptiveConfig {
   /// Name "adaptive-paper".
   static RobustAdaptiveConfig paper() noexcept;
 
-  /// The variant that realises the paper's intent on this arm at 1 kHz (per-joint inertia scale,
-  /// larger Υ and η, gain cap). Name "adaptive". Values and their reasons: docs/controller.md.
+  /// The variant that realises the paper's intent on this arm at 1 kHz (per-joint inertia scale
+  /// m = (3.5e4, 2.5e3, 500) kg·m², K = 10·m, Υ = (30, 100, 200) 1/s, larger η, gain cap), tuned
+  /// on the lockstep plant with the estimator at EstimatorConfig's default 2π·150 rad/s. Name
+  /// "adaptive". Values and their reasons: docs/controller.md, "Lockstep tuning".
   static RobustAdaptiveConfig tuned() noexcept;
 
   /// nullptr when every field is in range, otherwise a static message naming the field and its

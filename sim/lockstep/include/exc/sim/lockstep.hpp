@@ -36,20 +36,13 @@
 
 namespace exc::sim {
 
-/// Controller names excavator-sim accepts, in the order "all" runs them. "adaptive-lockstep" is
-/// the adaptive law re-tuned on this plant (lockstep_tuned_config()), run with the estimator at
-/// kLockstepTunedEstimatorBandwidth_rad_s; the other names are the firmware's laws as shipped.
+/// Controller names excavator-sim accepts, in the order "all" runs them. "adaptive",
+/// "adaptive-paper" and "pd" are the firmware's laws as shipped (pd = PdConfig::matching(tuned()):
+/// the same K and Υ as "adaptive"); "pd-paper" is the PD the paper compared against,
+/// PdConfig::matching(paper()) (u = −K x with the printed K and Υ = I); "computed-torque" the
+/// exact-model reference.
 inline constexpr std::array<std::string_view, 5> kLockstepControllers{
-    "adaptive-paper", "adaptive", "adaptive-lockstep", "pd", "computed-torque"};
-
-/// Estimator bandwidth the re-tuned law needs [rad/s] (2π·150 Hz; the shipped default is 2π·60 Hz).
-inline constexpr double kLockstepTunedEstimatorBandwidth_rad_s =
-    2.0 * 3.14159265358979323846 * 150.0;
-
-/// RobustAdaptiveConfig::tuned() with the values the lockstep study found (docs/controller.md,
-/// "Lockstep tuning"): m = (3.5e4, 2.5e3, 500) kg·m², K = 10·m, Υ = (30, 100, 200) 1/s, the rest as
-/// tuned(). Name "adaptive-lockstep".
-[[nodiscard]] exc::fw::RobustAdaptiveConfig lockstep_tuned_config() noexcept;
+    "adaptive-paper", "adaptive", "pd", "pd-paper", "computed-torque"};
 
 struct LockstepOptions {
   int case_number = 1;                  ///< the paper's case (sim case table), 1..3
@@ -63,7 +56,7 @@ struct LockstepOptions {
   std::optional<exc::fw::RobustAdaptiveConfig> adaptive_config;
   ComputedTorqueConfig computed_torque{};
   /// Override of the executive's estimator bandwidth [rad/s] (tuning studies). Unset: the shipped
-  /// EstimatorConfig, except kLockstepTunedEstimatorBandwidth_rad_s for "adaptive-lockstep".
+  /// EstimatorConfig default.
   std::optional<double> estimator_bandwidth_rad_s;
   /// Plant RK4 substep bound [s]. 0.5 ms (2 substeps per cycle) gives the same errors as the
   /// plant's 0.1 ms default to within 3 % (docs/results.md, "Integrator step") at 5× the speed.
