@@ -12,7 +12,8 @@ if(TARGET excavator-fw AND TARGET excavator-plant)
   set(EXC_HIL_DRIVER ${CMAKE_CURRENT_SOURCE_DIR}/hil_test.py)
   set(EXC_HIL_PROGRAMS --fw $<TARGET_FILE:excavator-fw> --plant $<TARGET_FILE:excavator-plant>)
   set(port 47410)
-  foreach(scenario plant-killed fw-killed garbage sigterm heartbeat-stop freeze-encoder lossy)
+  foreach(scenario plant-killed fw-killed garbage sigterm heartbeat-stop freeze-encoder lossy
+                   run-on-signal)
     add_test(NAME hil.${scenario}
       COMMAND /usr/bin/python3 ${EXC_HIL_DRIVER} ${scenario} ${EXC_HIL_PROGRAMS} --port-base ${port})
     set_tests_properties(hil.${scenario} PROPERTIES LABELS hil TIMEOUT 60 RUN_SERIAL TRUE)

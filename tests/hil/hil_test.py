@@ -295,6 +295,30 @@ def scenario_sigterm(args, workdir):
         check(not joint["last_hold_timeout"], f"{joint['name']}: hold was commanded, not a timeout")
 
 
+def scenario_run_on_signal(args, workdir):
+    """--run-on-signal (the installed service's mode): the arm stays at READY with the valves at
+    Hold until the operator's enable (SIGUSR1), then tracks."""
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "30"],
+                fw_extra=["--duration-s", "30", "--run-on-signal"])
+    pair.start()
+    time.sleep(2.5)
+    fw_status = pair.fw.poll()
+    pair.fw.send_signal(signal.SIGUSR1)
+    time.sleep(2.5)
+    pair.fw.send_signal(signal.SIGTERM)
+    rc = pair.wait(pair.fw, 10)
+    pair.plant.send_signal(signal.SIGTERM)
+    pair.stop_all()
+    check(fw_status is None, "firmware still running before the enable")
+    check(rc == 0, f"firmware exit status 0 (got {rc})")
+    fw = load(pair.fw_json)
+    print_summary(fw)
+    run_cycles = fw["tracking"]["run_cycles"]
+    # RUN starts only after the enable at 2.5 s: at most the ~2.5 s after it, at least 1 s of them.
+    check(1000 < run_cycles < 2800, f"RUN only after SIGUSR1 (run cycles {run_cycles})")
+    check(fw["supervisor"]["final_state"] == "STOPPED", "final state STOPPED")
+
+
 def scenario_heartbeat_stop(args, workdir):
     """The plant's six nodes stop their heartbeats at 3 s (PDOs continue): the firmware faults
     HeartbeatLost once the age passes 3 x 100 ms after the oldest last heartbeat that
@@ -480,7 +504,8 @@ def scenario_uml(args, workdir):
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", choices=["tracking", "plant-killed", "fw-killed", "garbage",
-                                             "sigterm", "heartbeat-stop", "freeze-encoder", "lossy", "uml"])
+                                             "sigterm", "heartbeat-stop", "freeze-encoder", "lossy", "uml",
+                                             "run-on-signal"])
     parser.add_argument("--fw", required=True)
     parser.add_argument("--plant", required=True)
     parser.add_argument("--sim")
@@ -495,6 +520,7 @@ def main():
                 "fw-killed": scenario_fw_killed, "garbage": scenario_garbage,
                 "sigterm": scenario_sigterm, "heartbeat-stop": scenario_heartbeat_stop,
                 "freeze-encoder": scenario_freeze_encoder, "lossy": scenario_lossy,
+                "run-on-signal": scenario_run_on_signal,
                 "uml": scenario_uml}[args.scenario]
     scenario(args, workdir)
     if FAILURES:

@@ -59,6 +59,7 @@ std::string_view usage() noexcept {
          "  --duration-s S         0 = until SIGINT/SIGTERM (default), at most 86400\n"
          "  --cycles N             digging cycles of the trajectory, 1..1000 (default 1)\n"
          "  --end-after-trajectory stop cleanly once the trajectory is done\n"
+         "  --run-on-signal        in READY, wait for SIGUSR1 (operator enable) before moving\n"
          "  --telemetry FILE.json  cycle statistics, rejects, faults at exit\n"
          "  --csv FILE             the trajectory (reference, state, error, torque) per cycle\n"
          "  --no-rt                skip SCHED_FIFO and mlockall\n"
@@ -114,6 +115,10 @@ std::string parse_arguments(const std::vector<std::string>& arguments, AppOption
         return e;
       }
       options.realtime = false;
+    } else if (arg == "--run-on-signal") {
+      if (auto e = flag(options.run_on_signal); !e.empty()) {
+        return e;
+      }
     } else if (arg == "--end-after-trajectory") {
       if (auto e = flag(options.end_after_trajectory); !e.empty()) {
         return e;

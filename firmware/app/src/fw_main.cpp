@@ -457,6 +457,11 @@ int main(int argc, char** argv) {
                  std::strerror(errno));
     return 2;
   }
+  // Always installed: an unexpected SIGUSR1 must never kill the controller (default action).
+  if (!exc::fw::install_run_signal_handler()) {
+    std::fprintf(stderr, "excavator-fw: sigaction(SIGUSR1) failed: %s\n", std::strerror(errno));
+    return 2;
+  }
   exc::fw::RealtimeRequest request;
   request.enabled = options.realtime;
   request.priority = options.priority;
@@ -583,7 +588,8 @@ int main(int argc, char** argv) {
       }
       continue;
     }
-    if (!run_requested && executive->state() == exc::fw::SupervisorState::Ready) {
+    if (!run_requested && executive->state() == exc::fw::SupervisorState::Ready &&
+        (!options.run_on_signal || exc::fw::run_signal_received())) {
       executive->request_run();
       run_requested = true;
     }

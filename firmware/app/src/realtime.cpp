@@ -15,6 +15,12 @@ namespace {
 
 std::atomic<int> g_stop_signal{0};
 
+std::atomic<bool> g_run_signal{false};
+
+extern "C" void on_run_signal(int /*signal_number*/) {
+  g_run_signal.store(true, std::memory_order_relaxed);
+}
+
 extern "C" void on_stop_signal(int signal_number) {
   g_stop_signal.store(signal_number, std::memory_order_relaxed);
 }
@@ -117,6 +123,18 @@ bool stop_requested() noexcept {
 
 int stop_signal() noexcept {
   return g_stop_signal.load(std::memory_order_relaxed);
+}
+
+bool install_run_signal_handler() noexcept {
+  struct sigaction action {};
+  action.sa_handler = on_run_signal;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESTART;
+  return sigaction(SIGUSR1, &action, nullptr) == 0;
+}
+
+bool run_signal_received() noexcept {
+  return g_run_signal.load(std::memory_order_relaxed);
 }
 
 }  // namespace exc::fw

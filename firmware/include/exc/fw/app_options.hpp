@@ -17,12 +17,15 @@ struct AppOptions {
   double duration_s = 0.0;              ///< --duration-s: 0 = until SIGINT/SIGTERM, ≤ 86400 [s]
   std::uint32_t cycles = 1;             ///< --cycles: digging cycles of the trajectory, 1..1000
   bool end_after_trajectory = false;    ///< --end-after-trajectory: stop once it is done
-  std::string telemetry_path;           ///< --telemetry FILE.json
-  std::string csv_path;                 ///< --csv FILE: trajectory record per cycle
-  bool realtime = true;                 ///< false: --no-rt
-  int priority = 80;                    ///< --priority: SCHED_FIFO priority 1..99
-  int cpu = -1;                         ///< --cpu: 0..(CPUs−1), −1 = no affinity
-  std::uint32_t hold_cycles = 5;        ///< --hold-cycles: hold commands sent at stop, 1..1000
+  /// --run-on-signal: in READY, wait for SIGUSR1 (the operator's enable) before RUN, instead of
+  /// starting motion as soon as the arm is ready. The installed service uses it.
+  bool run_on_signal = false;
+  std::string telemetry_path;              ///< --telemetry FILE.json
+  std::string csv_path;                    ///< --csv FILE: trajectory record per cycle
+  bool realtime = true;                    ///< false: --no-rt
+  int priority = 80;                       ///< --priority: SCHED_FIFO priority 1..99
+  int cpu = -1;                            ///< --cpu: 0..(CPUs−1), −1 = no affinity
+  std::uint32_t hold_cycles = 5;           ///< --hold-cycles: hold commands sent at stop, 1..1000
   double encoder_deadline_fraction = 0.5;  ///< --encoder-deadline: of the period, 0.05..0.95
   /// --encoder-missing-max: SupervisorConfig::encoder_missing_cycles_max, 1..1000 [cycles]
   std::uint32_t encoder_missing_cycles_max = 5;

@@ -149,4 +149,10 @@ bool install_stop_signal_handlers() noexcept;
 /// The signal that set the stop flag (0 when none).
 [[nodiscard]] int stop_signal() noexcept;
 
+/// Installs a SIGUSR1 handler that only sets the run-request flag (the operator's enable, e.g.
+/// `systemctl kill -s SIGUSR1 excavator-fw`). Configuration time. False when sigaction failed.
+bool install_run_signal_handler() noexcept;
+/// True once SIGUSR1 was received. Real-time: a relaxed atomic load.
+[[nodiscard]] bool run_signal_received() noexcept;
+
 }  // namespace exc::fw
