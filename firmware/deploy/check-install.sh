@@ -76,7 +76,7 @@ if [ -f "$unit" ]; then
               'CPUAffinity=1' 'Restart=on-failure' 'RestartSec=2s' \
               'BindsTo=sys-subsystem-net-devices-can0.device' \
               'Requires=excavator-can@can0.service' \
-              "ExecStart=$bindir/excavator-fw --config $confdir/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
+              "ExecStart=$bindir/excavator-fw --run-on-signal --config $confdir/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
               'RestartPreventExitStatus=2'; do
     if grep -qxF -- "$line" "$unit"; then pass "excavator-fw.service: $line"; else fail "excavator-fw.service lacks '$line'"; fi
   done
