@@ -40,7 +40,14 @@ Vec3 ArmPlant::acceleration(const ArmTrig& t, const Vec3& q, const Vec3& qd,
                             const Vec3& torque_Nm) const noexcept {
   Vec3 external = disturbance_Nm_ + soil_.joint_torque(t, qd);
   if (options_.end_stops_enabled) {
-    external += model_.end_stop_torque(q, qd);
+    // Inside every joint range the end-stop torque is exactly zero: skip the call.
+    const ArmParameters& p = model_.parameters();
+    const bool inside = q[0] >= p.boom.min_position_rad && q[0] <= p.boom.max_position_rad &&
+                        q[1] >= p.stick.min_position_rad && q[1] <= p.stick.max_position_rad &&
+                        q[2] >= p.bucket.min_position_rad && q[2] <= p.bucket.max_position_rad;
+    if (!inside) {
+      external += model_.end_stop_torque(q, qd);
+    }
   }
   return model_.forward_dynamics(t, qd, torque_Nm, external);
 }

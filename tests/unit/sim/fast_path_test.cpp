@@ -57,7 +57,7 @@ TEST_P(FastPath, ShiftedTrigMatchesExactTrigAndFallsBackForLargeShifts) {
   for (int n = 0; n < 1000; ++n) {
     const Vec3 base = random_position(rng, p);
     // Shifts up to the Taylor bound (per link angle) and beyond it (fallback path).
-    const Vec3 delta = random_vector(rng, n % 2 == 0 ? 0.03 : 0.5);
+    const Vec3 delta = random_vector(rng, n % 2 == 0 ? 0.003 : 0.5);
     const Vec3 q = base + delta;
     const ArmTrig shifted = ArmModel::trig_shifted(ArmModel::trig(base), q, delta);
     const ArmTrig exact = ArmModel::trig(q);

@@ -121,7 +121,7 @@ class ArmModel {
   /// Falls back to trig(q) when a link angle moves by more than kTrigShiftMax_rad.
   [[nodiscard]] static ArmTrig trig_shifted(const ArmTrig& base, const Vec3& q,
                                             const Vec3& delta_q) noexcept;
-  static constexpr double kTrigShiftMax_rad = 0.1;
+  static constexpr double kTrigShiftMax_rad = 0.01;
   /// D(θ), kg·m².
   [[nodiscard]] Mat3 inertia(const ArmTrig& t) const noexcept;
   /// Coriolis and centrifugal torque C(θ, θ̇)·θ̇, N·m.
@@ -185,19 +185,11 @@ inline ArmTrig ArmModel::trig_shifted(const ArmTrig& base, const Vec3& q,
   }
   ArmTrig t;
   for (std::size_t i = 0; i < 3; ++i) {
-    // |d| ≤ 0.1: the first omitted Taylor terms are d¹¹/11! < 3e-19 and d¹²/12! < 3e-21.
+    // |d| ≤ 0.01: the first omitted Taylor terms are d⁷/7! < 2·10⁻¹⁸ and d⁸/8! < 3·10⁻²¹.
     const double d = shift[i];
     const double d2 = d * d;
-    // Horner form with the reciprocals as constants (multiplications, no divisions).
-    const double sin_d =
-        d * (1.0 -
-             d2 * (1.0 / 6.0) *
-                 (1.0 - d2 * (1.0 / 20.0) * (1.0 - d2 * (1.0 / 42.0) * (1.0 - d2 * (1.0 / 72.0)))));
-    const double one_minus_cos_d =
-        d2 * 0.5 *
-        (1.0 -
-         d2 * (1.0 / 12.0) *
-             (1.0 - d2 * (1.0 / 30.0) * (1.0 - d2 * (1.0 / 56.0) * (1.0 - d2 * (1.0 / 90.0)))));
+    const double sin_d = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+    const double one_minus_cos_d = d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
     const double s0 = base.sin_phi[i];
     const double c0 = base.cos_phi[i];
     // sin(φ + d) = sin φ + (cos φ sin d − sin φ (1 − cos d)), cos alike.
