@@ -248,6 +248,10 @@ void PlantBus::apply_nmt(NmtState& state, NmtCommand command, std::uint8_t node,
   if (is_valve && state == NmtState::Operational && before != NmtState::Operational) {
     timeout_start_ns_[joint] = clock_.now_ns();
     valves_[joint].command_timeout = false;
+    // A demand from before the valve left Operational is history: hold until a fresh one arrives.
+    valves_[joint].received = false;
+    valves_[joint].demanded_mode = ValveMode::Hold;
+    valves_[joint].torque_Nm = 0.0;
   }
   if (is_valve && state != before) {
     status_dirty_[joint] = true;

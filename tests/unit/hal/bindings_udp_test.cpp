@@ -407,8 +407,15 @@ TEST_F(UdpTunnelTest, FiltersDropOtherIdsButNotErrorFrames) {
 }
 
 TEST_F(UdpTunnelTest, TimestampIsKernelArrivalTimeNotReadTime) {
+  // Linux turns receive timestamping on through a static key whose switch is deferred to a work
+  // queue: while it is still off, a datagram is stamped when it is read. Warm up first (one
+  // exchange, then a pause) so the measured datagram meets a kernel that stamps on arrival.
+  CanFrame warm_up;
+  inject(datagram(0, {wire_frame(0x4, {})}));
+  ASSERT_EQ(receive(warm_up), ReceiveStatus::Frame);
+  clock_.sleep_until(clock_.now_ns() + kSecondNs / 10);
   const std::int64_t sent_ns = clock_.now_ns();
-  inject(datagram(0, {wire_frame(0x5, {})}));
+  inject(datagram(1, {wire_frame(0x5, {})}));
   clock_.sleep_until(sent_ns + kSecondNs / 4);
   const std::int64_t read_ns = clock_.now_ns();
   CanFrame frame;

@@ -96,12 +96,11 @@ TEST(NmtWhileActiveOthers, StartWhileOperationalChangesNothing) {
   expect_all_active(rig.plant);
 }
 
-// FINDING (reported to the plant_bus owner, see docs/safety.md "Trust boundary"): after Stop (or
-// Pre-operational) and a later Start, PlantBus re-applies the last demand it accepted before the
-// Stop, Active with its old torque, without any new demand, until the command timeout (10 ms)
-// expires. A valve entering Operational should hold until a fresh demand arrives. Enable this test
-// with the fix in PlantBus::apply_nmt (clear the demand on entering Operational).
-TEST(NmtRestart, DISABLED_StartAfterStopHoldsUntilAFreshDemand) {
+// Found by fuzz_bus (EXC_FUZZ_FRESH_DEMAND_AFTER_START): after Stop (or Pre-operational) and a
+// later Start, PlantBus used to re-apply the last demand it accepted before the Stop, Active with
+// its old torque, until the command timeout. A valve entering Operational now holds until a fresh
+// demand arrives (PlantBus::apply_nmt).
+TEST(NmtRestart, StartAfterStopHoldsUntilAFreshDemand) {
   IntruderRig rig;
   ASSERT_TRUE(rig.cycle(kTorque_Nm, ValveMode::Active));
   rig.inject(nmt_frame(NmtCommand::Stop, kAllNodes));
