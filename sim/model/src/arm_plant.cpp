@@ -65,12 +65,18 @@ bool ArmPlant::step(const Vec3& torque_Nm, double dt_s) noexcept {
   const double h = dt_s / static_cast<double>(count);
   Vec3 q = state_.position_rad;
   Vec3 v = state_.velocity_rad_s;
-  // Trigonometry: exact (libm) at each substep start, where the first substep reuses trig_ of the
-  // current state; the three inner stages shift it by the small stage offset (trig_shifted).
+  // Trigonometry: the first substep reuses trig_ of the current state (exact, libm); later substep
+  // starts are shifted from the previous start, with an exact evaluation every
+  // kExactTrigEvery substeps so at most kExactTrigEvery − 1 shifts are chained; the three inner
+  // stages shift from their substep start by the small stage offset (trig_shifted).
+  constexpr std::int64_t kExactTrigEvery = 8;
   ArmTrig t1 = trig_;
+  Vec3 q_start = q;
   for (std::int64_t i = 0; i < count; ++i) {
     if (i > 0) {
-      t1 = ArmModel::trig(q);
+      t1 =
+          i % kExactTrigEvery == 0 ? ArmModel::trig(q) : ArmModel::trig_shifted(t1, q, q - q_start);
+      q_start = q;
     }
     const Vec3 k1v = acceleration(t1, q, v, torque_Nm);
     const Vec3 k1q = v;

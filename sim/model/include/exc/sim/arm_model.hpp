@@ -265,18 +265,20 @@ inline Mat23 ArmModel::tip_jacobian(const ArmTrig& t) const noexcept {
 // D = L diag(d) Lᵀ; D is symmetric positive definite (d00, d11, d22 > 0 and the Lagrangian form),
 // so every pivot is positive.
 inline Vec3 ArmModel::solve_spd(const Mat3& d, const Vec3& b) noexcept {
-  const double p0 = d(0, 0);
-  const double l10 = d(1, 0) / p0;
-  const double l20 = d(2, 0) / p0;
-  const double p1 = d(1, 1) - l10 * d(1, 0);
-  const double l21 = (d(2, 1) - l20 * d(1, 0)) / p1;
-  const double p2 = d(2, 2) - l20 * d(2, 0) - l21 * (d(2, 1) - l20 * d(1, 0));
+  // Three reciprocal pivots (three divisions) instead of six divisions.
+  const double inv_p0 = 1.0 / d(0, 0);
+  const double l10 = d(1, 0) * inv_p0;
+  const double l20 = d(2, 0) * inv_p0;
+  const double inv_p1 = 1.0 / (d(1, 1) - l10 * d(1, 0));
+  const double e21 = d(2, 1) - l20 * d(1, 0);
+  const double l21 = e21 * inv_p1;
+  const double inv_p2 = 1.0 / (d(2, 2) - l20 * d(2, 0) - l21 * e21);
   const double y0 = b[0];
   const double y1 = b[1] - l10 * y0;
   const double y2 = b[2] - l20 * y0 - l21 * y1;
-  const double x2 = y2 / p2;
-  const double x1 = y1 / p1 - l21 * x2;
-  const double x0 = y0 / p0 - l10 * x1 - l20 * x2;
+  const double x2 = y2 * inv_p2;
+  const double x1 = y1 * inv_p1 - l21 * x2;
+  const double x0 = y0 * inv_p0 - l10 * x1 - l20 * x2;
   return Vec3{x0, x1, x2};
 }
 
