@@ -15,19 +15,8 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);
-#ifndef EXC_FUZZ_ALLOW_NON_ASCII
-  // Known finding, reported to the config owner (docs/safety.md, Fuzzing and sanitizers): toml++
-  // 3.3.0 (Debian) reaches __builtin_unreachable() in is_non_ascii_horizontal_whitespace() for
-  // some non-ASCII input, e.g. the two bytes "\xcc\xaa" (upstream marzer/tomlplusplus#295, fixed
-  // after 3.3.0). Until parse_firmware_config() refuses non-ASCII text itself, such inputs are
-  // skipped here so the bounded ctest run keeps finding other faults; build with
-  // -DEXC_FUZZ_ALLOW_NON_ASCII to reproduce it (tests/fuzz/known/fuzz_firmware_config-*).
-  for (const char c : text) {
-    if (static_cast<unsigned char>(c) >= 0x80U) {
-      return -1;  // libFuzzer: do not add this input to the corpus
-    }
-  }
-#endif
+  // Non-ASCII input is fuzzed too: parse_firmware_config() refuses it before toml++ 3.3.0 can
+  // reach its unreachable() (upstream marzer/tomlplusplus#295; reproducers in tests/fuzz/known/).
   const exc::fw::FirmwareConfigResult parsed = exc::fw::parse_firmware_config(text, {}, "fuzz");
   if (!parsed.ok()) {
     return 0;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <new>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <utility>
@@ -726,12 +727,40 @@ std::string prefixed(std::string_view prefix, std::string_view message) {
   return std::string(prefix) + std::string(message);
 }
 
+// toml++ 3.3.0 reaches __builtin_unreachable() on some non-ASCII input (upstream issue
+// marzer/tomlplusplus#295, found by the fuzzers): refuse any byte >= 0x80 before parsing, naming
+// where it is. Configuration files are ASCII.
+std::optional<std::string> find_non_ascii(std::string_view text, std::string_view source) {
+  std::size_t line = 1;
+  std::size_t column = 1;
+  for (const char character : text) {
+    const auto byte = static_cast<unsigned char>(character);
+    if (byte >= 0x80U) {
+      char hex[8];
+      std::snprintf(hex, sizeof(hex), "0x%02X", static_cast<unsigned>(byte));
+      return std::string(source) + ":" + std::to_string(line) + ":" + std::to_string(column) +
+             ": non-ASCII byte " + hex + ": the file must be plain ASCII";
+    }
+    if (character == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return std::nullopt;
+}
+
 FirmwareConfigResult parse_impl(std::string_view toml_text, const ConfigOverrides& overrides,
                                 std::string_view source_name) {
   FirmwareConfigResult result;
   Errors errors(source_name);
   Draft draft;
 
+  if (auto non_ascii = find_non_ascii(toml_text, source_name)) {
+    result.error = *non_ascii;
+    return result;
+  }
   toml::parse_result parsed = toml::parse(toml_text, source_name);
   if (!parsed) {
     const toml::parse_error& failure = parsed.error();

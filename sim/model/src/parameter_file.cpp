@@ -2,7 +2,9 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <optional>
 #include <string>
+#include <string_view>
 
 #include <toml++/toml.h>
 
@@ -230,8 +232,36 @@ std::optional<std::string> read_text(const std::string& path, std::string& text)
   return std::nullopt;
 }
 
+// toml++ 3.3.0 reaches __builtin_unreachable() on some non-ASCII input (upstream issue
+// marzer/tomlplusplus#295, found by the fuzzers): refuse any byte >= 0x80 before parsing, naming
+// where it is. Configuration files are ASCII.
+std::optional<std::string> find_non_ascii(std::string_view text, std::string_view source) {
+  std::size_t line = 1;
+  std::size_t column = 1;
+  for (const char character : text) {
+    const auto byte = static_cast<unsigned char>(character);
+    if (byte >= 0x80U) {
+      char hex[8];
+      std::snprintf(hex, sizeof(hex), "0x%02X", static_cast<unsigned>(byte));
+      return std::string(source) + ":" + std::to_string(line) + ":" + std::to_string(column) +
+             ": non-ASCII byte " + hex + ": the file must be plain ASCII";
+    }
+    if (character == '\n') {
+      ++line;
+      column = 1;
+    } else {
+      ++column;
+    }
+  }
+  return std::nullopt;
+}
+
 std::optional<toml::table> parse_toml(std::string_view text, const std::string& source,
                                       std::string& error) {
+  if (auto non_ascii = find_non_ascii(text, source)) {
+    error = *non_ascii;
+    return std::nullopt;
+  }
   try {
     return toml::parse(text, source);
   } catch (const toml::parse_error& e) {

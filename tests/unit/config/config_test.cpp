@@ -98,6 +98,16 @@ TEST(FirmwareConfig, EmptyTextGivesTheDefaults) {
   EXPECT_EQ(result.config.encoder_deadline_offset_ns(), 500'000);
 }
 
+TEST(FirmwareConfig, NonAsciiTextIsRefusedWithItsPosition) {
+  // The fuzzer's reproducer for toml++ 3.3.0's unreachable() (tests/fuzz/known/): refused before
+  // toml++ sees it.
+  const FirmwareConfigResult result =
+      parse_firmware_config("rate_hz = 1000\n# \xcc\xaa\n", {}, "f.toml");
+  ASSERT_FALSE(result.ok());
+  EXPECT_NE(result.error.find("f.toml:2:3: non-ASCII byte 0xCC"), std::string::npos)
+      << result.error;
+}
+
 TEST(FirmwareConfig, DefaultsAreValid) {
   EXPECT_EQ(validate(FirmwareConfig{}), "");
 }

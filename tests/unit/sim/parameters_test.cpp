@@ -126,6 +126,12 @@ TEST(ParameterFiles, OutOfRangeValueNamesTheFieldAndRange) {
   EXPECT_NE(r.error.find("(0, 100000] kg"), std::string::npos) << r.error;
 }
 
+TEST(ParameterFiles, NonAsciiTextIsRefusedWithItsPosition) {
+  const auto r = parse_arm_parameters("\xcc\xaa = 1\n", "utf8.toml");
+  ASSERT_FALSE(r.has_value());
+  EXPECT_NE(r.error.find("utf8.toml:1:1: non-ASCII byte 0xCC"), std::string::npos) << r.error;
+}
+
 TEST(ParameterFiles, MissingFieldIsNamed) {
   const auto r =
       parse_arm_parameters(replace(rated_text(), "com_distance_m = 0.65\n", ""), "missing.toml");
