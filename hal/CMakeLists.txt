@@ -13,4 +13,5 @@ target_include_directories(exc_hal PUBLIC include)
 exc_target_defaults(exc_hal)
 
 # --- bindings ---
-target_sources(exc_hal PRIVATE src/socketcan_port.cpp src/udp_tunnel_port.cpp src/can_port_factory.cpp)
+target_sources(exc_hal PRIVATE src/socketcan_port.cpp src/udp_tunnel_port.cpp src/can_port_factory.cpp
+  src/posix_io.cpp)

@@ -1,5 +1,7 @@
 #include "exc/hal/socketcan_port.hpp"
 
+#include "posix_io.hpp"
+
 #include <fcntl.h>
 #include <linux/can.h>
 #include <linux/can/error.h>
@@ -21,66 +23,16 @@ namespace exc::hal {
 
 namespace {
 
-constexpr std::int64_t kNanosecondsPerSecond = 1'000'000'000;
+using detail::errno_text;
+using detail::kernel_stamp_to_clock;
+using detail::kNanosecondsPerSecond;
+using detail::wait_readable;
+
 // receive() gives up after this many wake-ups without a frame (EINTR storms, spurious wake-ups);
 // each round waits until the deadline, so this only bounds the loop.
 constexpr int kMaxWaitRounds = 64;
 // A read that returns a non-data message (bad size, filtered error frame) is skipped; bound it.
 constexpr int kMaxSkippedPerReceive = 64;
-
-// Thread-safe strerror (GNU strerror_r returns the message, possibly not in `buffer`).
-std::string errno_text(int error_number) {
-  std::array<char, 128> buffer{};
-  return ::strerror_r(error_number, buffer.data(), buffer.size());
-}
-
-std::int64_t realtime_now_ns() noexcept {
-  timespec ts{};
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return static_cast<std::int64_t>(ts.tv_sec) * kNanosecondsPerSecond + ts.tv_nsec;
-}
-
-// Converts a kernel CLOCK_REALTIME stamp to `clock`: the age of the stamp (realtime now minus
-// stamp) subtracted from clock.now_ns(). The realtime read is bracketed by two reads of `clock`
-// and the midpoint used, retried (bounded) when a preemption widened the bracket. A stamp "in the
-// future" (realtime stepped back) counts as age 0.
-std::int64_t kernel_stamp_to_clock(std::int64_t kernel_realtime_ns, const Clock& clock) noexcept {
-  constexpr std::int64_t kTightBracketNs = 20'000;
-  constexpr int kAttempts = 3;
-  std::int64_t best_width_ns = 0;
-  std::int64_t best_clock_ns = 0;
-  std::int64_t best_realtime_ns = 0;
-  for (int attempt = 0; attempt < kAttempts; ++attempt) {
-    const std::int64_t before_ns = clock.now_ns();
-    const std::int64_t realtime_ns = realtime_now_ns();
-    const std::int64_t after_ns = clock.now_ns();
-    const std::int64_t width_ns = after_ns - before_ns;
-    if (attempt == 0 || width_ns < best_width_ns) {
-      best_width_ns = width_ns;
-      best_clock_ns = before_ns + width_ns / 2;
-      best_realtime_ns = realtime_ns;
-    }
-    if (width_ns <= kTightBracketNs) {
-      break;
-    }
-  }
-  const std::int64_t age_ns = best_realtime_ns - kernel_realtime_ns;
-  return age_ns > 0 ? best_clock_ns - age_ns : best_clock_ns;
-}
-
-// Wait until fd is readable or the clock passes deadline_ns. Returns false on timeout.
-bool wait_readable(int fd, const Clock& clock, std::int64_t deadline_ns) noexcept {
-  const std::int64_t remaining_ns = deadline_ns - clock.now_ns();
-  if (remaining_ns <= 0) {
-    return false;
-  }
-  pollfd descriptor{fd, POLLIN, 0};
-  const timespec timeout{static_cast<time_t>(remaining_ns / kNanosecondsPerSecond),
-                         static_cast<long>(remaining_ns % kNanosecondsPerSecond)};
-  const int ready = ppoll(&descriptor, 1, &timeout, nullptr);
-  // EINTR or a wake-up: the caller retries the read and re-checks the deadline.
-  return ready != 0 || clock.now_ns() < deadline_ns;
-}
 
 }  // namespace
 
