@@ -13,10 +13,11 @@ if(TARGET excavator-fw AND TARGET excavator-plant)
   set(EXC_HIL_PROGRAMS --fw $<TARGET_FILE:excavator-fw> --plant $<TARGET_FILE:excavator-plant>)
   set(port 47410)
   foreach(scenario plant-killed fw-killed garbage sigterm heartbeat-stop freeze-encoder lossy
-                   run-on-signal)
+                   run-on-signal cpu-hog)
     add_test(NAME hil.${scenario}
       COMMAND /usr/bin/python3 ${EXC_HIL_DRIVER} ${scenario} ${EXC_HIL_PROGRAMS} --port-base ${port})
-    set_tests_properties(hil.${scenario} PROPERTIES LABELS hil TIMEOUT 60 RUN_SERIAL TRUE)
+    set_tests_properties(hil.${scenario} PROPERTIES LABELS hil TIMEOUT 60 RUN_SERIAL TRUE
+                         SKIP_RETURN_CODE 77)
     math(EXPR port "${port} + 10")
   endforeach()
   if(TARGET excavator-sim)

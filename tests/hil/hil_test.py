@@ -319,6 +319,64 @@ def scenario_run_on_signal(args, workdir):
     check(fw["supervisor"]["final_state"] == "STOPPED", "final state STOPPED")
 
 
+HOG_CODE = r"""
+import os, sys, time
+cpu, duration_s = int(sys.argv[1]), float(sys.argv[2])
+os.sched_setaffinity(0, {cpu})
+try:
+    os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(90))
+except PermissionError:
+    print("no-fifo", flush=True)
+    sys.exit(77)
+print(time.monotonic_ns(), flush=True)
+end = time.monotonic() + duration_s
+while time.monotonic() < end:          # 3 ms busy, 1 ms asleep: every firmware wake is late
+    busy_until = time.perf_counter() + 0.003
+    while time.perf_counter() < busy_until:
+        pass
+    time.sleep(0.001)
+"""
+
+
+def scenario_cpu_hog(args, workdir):
+    """Overrun storm: a SCHED_FIFO 90 hog on the firmware's CPU (3 ms busy / 1 ms asleep for 1.5 s)
+    makes the 1 kHz loop overrun on most cycles; the supervisor faults OverrunStorm once more than
+    --overrun-storm-max (50 here) overruns fall in its 1000-cycle window, and commands Hold. The
+    plant runs on the other CPU. Skipped (77) with fewer than 2 CPUs or without SCHED_FIFO."""
+    if (os.cpu_count() or 1) < 2:
+        print("hil cpu-hog: SKIP, needs 2 CPUs")
+        sys.exit(77)
+    pair = Pair(args, workdir, plant_extra=["--duration-s", "20"],
+                fw_extra=["--duration-s", "8", "--cpu", "0", "--overrun-storm-max", "50"])
+    pair.plant_cmd = ["taskset", "-c", "1", *pair.plant_cmd]
+    pair.start()
+    time.sleep(3.0)  # RUN reached (lead-in) before the hog starts
+    hog = subprocess.run([sys.executable, "-c", HOG_CODE, "0", "1.5"], capture_output=True,
+                         text=True, timeout=30)
+    rc = pair.wait(pair.fw, 15)
+    pair.plant.send_signal(signal.SIGTERM)
+    pair.stop_all()
+    if hog.returncode == 77:
+        print("hil cpu-hog: SKIP, SCHED_FIFO not permitted for the hog")
+        sys.exit(77)
+    check(hog.returncode == 0, f"hog ran (status {hog.returncode}: {hog.stderr.strip()})")
+    hog_start_ns = int(hog.stdout.split()[0])
+    check(rc == 0, f"firmware exit status 0 (got {rc})")
+    fw = load(pair.fw_json)
+    print_summary(fw)
+    sup = fw["supervisor"]
+    first = sup["first_fault"]
+    check(fw["realtime"]["fifo"], "firmware ran SCHED_FIFO (the hog outranks it only then)")
+    check(first["valid"] and first["fault"] == "overrun_storm",
+          f"first fault is overrun_storm (got {first['fault'] if first['valid'] else 'none'})")
+    reaction_ms = (first["monotonic_ns"] - hog_start_ns) * 1e-6
+    print(f"  reaction: overrun_storm {reaction_ms:.0f} ms after the hog started")
+    # > 50 overruns in the window at ~1 overrun per 4 ms burst: ~200 ms; 1000 ms allows stalls.
+    check(0 < reaction_ms < 1000, f"fault within 1 s of the hog's start (got {reaction_ms:.0f} ms)")
+    check(sup["track_cycles_after_fault"] == 0, "no Track command after the fault (Hold only)")
+    check(sup["final_command_mode"] == "hold", f"final command Hold (got {sup['final_command_mode']})")
+
+
 def scenario_heartbeat_stop(args, workdir):
     """The plant's six nodes stop their heartbeats at 3 s (PDOs continue): the firmware faults
     HeartbeatLost once the age passes 3 x 100 ms after the oldest last heartbeat that
@@ -505,7 +563,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("scenario", choices=["tracking", "plant-killed", "fw-killed", "garbage",
                                              "sigterm", "heartbeat-stop", "freeze-encoder", "lossy", "uml",
-                                             "run-on-signal"])
+                                             "run-on-signal", "cpu-hog"])
     parser.add_argument("--fw", required=True)
     parser.add_argument("--plant", required=True)
     parser.add_argument("--sim")
@@ -520,7 +578,7 @@ def main():
                 "fw-killed": scenario_fw_killed, "garbage": scenario_garbage,
                 "sigterm": scenario_sigterm, "heartbeat-stop": scenario_heartbeat_stop,
                 "freeze-encoder": scenario_freeze_encoder, "lossy": scenario_lossy,
-                "run-on-signal": scenario_run_on_signal,
+                "run-on-signal": scenario_run_on_signal, "cpu-hog": scenario_cpu_hog,
                 "uml": scenario_uml}[args.scenario]
     scenario(args, workdir)
     if FAILURES:
