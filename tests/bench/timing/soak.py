@@ -7,7 +7,7 @@ sides, frames lost, overruns, faults, and memory growth of both processes.
 
 The firmware runs the digging trajectory over and over (--cycles large enough for the duration)
 with the shipped supervisor bounds unless --relaxed-bounds (the HIL tests' bounds for a VM that
-stalls). Memory: VmRSS and VmHWM of both processes sampled from /proc every --sample-s seconds;
+stalls: encoder missing 100 cycles, overrun storm 200, valve command timeout 200 ms). Memory: VmRSS and VmHWM of both processes sampled from /proc every --sample-s seconds;
 growth = last sample − the sample at 10 % of the run (after start-up). Frames "lost" are counted per
 direction as sent − received; plant → firmware includes what the plant sent after the firmware had
 stopped (its heartbeats until the plant is stopped, normally < 20), so it is an upper bound.
@@ -64,6 +64,7 @@ def main():
               "--telemetry", fw_json]
     if args.relaxed_bounds:
         fw_cmd += ["--encoder-missing-max", "100", "--overrun-storm-max", "200"]
+        plant_cmd += ["--command-timeout-ms", "200"]
     print("soak:", " ".join(plant_cmd), flush=True)
     print("soak:", " ".join(fw_cmd), flush=True)
     with open(os.path.join(work, "plant.err"), "w", encoding="utf-8") as plant_log, \
