@@ -79,12 +79,15 @@ UdpTunnelPort::OpenResult UdpTunnelPort::open(const UdpTunnelConfig& config, con
   const int enable = 1;
   // Kernel receive timestamps and overflow counts are a bonus: an environment without them
   // (qemu-user answers ENOPROTOOPT) keeps working with arrival times from the port's clock.
+  bool kernel_timestamps = true;
   for (const int option : {SO_TIMESTAMPNS, SO_RXQ_OVFL}) {
-    if (::setsockopt(fd, SOL_SOCKET, option, &enable, sizeof(enable)) != 0 &&
-        errno != ENOPROTOOPT) {
-      result.error = std::string("udp: setsockopt failed: ") + errno_text(errno);
-      ::close(fd);
-      return result;
+    if (::setsockopt(fd, SOL_SOCKET, option, &enable, sizeof(enable)) != 0) {
+      if (errno != ENOPROTOOPT) {
+        result.error = std::string("udp: setsockopt failed: ") + errno_text(errno);
+        ::close(fd);
+        return result;
+      }
+      kernel_timestamps = kernel_timestamps && option != SO_TIMESTAMPNS;
     }
   }
   sockaddr_in local{};
@@ -98,6 +101,7 @@ UdpTunnelPort::OpenResult UdpTunnelPort::open(const UdpTunnelConfig& config, con
     return result;
   }
   result.port.reset(new UdpTunnelPort(fd, config, remote_be, clock));
+  result.port->kernel_timestamps_ = kernel_timestamps;
   return result;
 }
 

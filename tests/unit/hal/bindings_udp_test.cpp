@@ -407,6 +407,9 @@ TEST_F(UdpTunnelTest, FiltersDropOtherIdsButNotErrorFrames) {
 }
 
 TEST_F(UdpTunnelTest, TimestampIsKernelArrivalTimeNotReadTime) {
+  if (!port_->kernel_timestamps()) {
+    GTEST_SKIP() << "no kernel receive timestamps here (qemu-user refuses SO_TIMESTAMPNS)";
+  }
   // Linux turns receive timestamping on through a static key whose switch is deferred to a work
   // queue: while it is still off, a datagram is stamped when it is read. Warm up first (one
   // exchange, then a pause) so the measured datagram meets a kernel that stamps on arrival.

@@ -90,6 +90,9 @@ class UdpTunnelPort final : public CanPort {
 
   [[nodiscard]] UdpTunnelCounters tunnel_counters() const noexcept { return tunnel_; }
   [[nodiscard]] const UdpTunnelConfig& config() const noexcept { return config_; }
+  /// True when the kernel stamps arrivals (SO_TIMESTAMPNS accepted); false where the environment
+  /// refuses it (qemu-user): timestamps are then the read time on the port's clock.
+  [[nodiscard]] bool kernel_timestamps() const noexcept { return kernel_timestamps_; }
 
  private:
   UdpTunnelPort(int fd, UdpTunnelConfig config, std::uint32_t remote_address_be,
@@ -105,6 +108,7 @@ class UdpTunnelPort final : public CanPort {
   std::uint32_t remote_address_be_ = 0;
   const Clock* clock_;
   bool down_ = false;
+  bool kernel_timestamps_ = true;
   std::uint8_t send_sequence_ = 0;
   bool have_receive_sequence_ = false;
   std::uint8_t expected_sequence_ = 0;
