@@ -341,7 +341,8 @@ while time.monotonic() < end:          # 3 ms busy, 1 ms asleep: every firmware 
 def scenario_cpu_hog(args, workdir):
     """Overrun storm: a SCHED_FIFO 90 hog on the firmware's CPU (3 ms busy / 1 ms asleep for 1.5 s)
     makes the 1 kHz loop overrun on most cycles; the supervisor faults OverrunStorm once more than
-    --overrun-storm-max (50 here) overruns fall in its 1000-cycle window, and commands Hold. The
+    --overrun-storm-max (50 here) overruns fall in its 1000-cycle window (or TrackingError first,
+    when the starved loop lets the arm drift past its bound), and commands Hold. The
     plant runs on the other CPU. Skipped (77) with fewer than 2 CPUs or without SCHED_FIFO."""
     if (os.cpu_count() or 1) < 2:
         print("hil cpu-hog: SKIP, needs 2 CPUs")
@@ -367,10 +368,14 @@ def scenario_cpu_hog(args, workdir):
     sup = fw["supervisor"]
     first = sup["first_fault"]
     check(fw["realtime"]["fifo"], "firmware ran SCHED_FIFO (the hog outranks it only then)")
-    check(first["valid"] and first["fault"] == "overrun_storm",
-          f"first fault is overrun_storm (got {first['fault'] if first['valid'] else 'none'})")
+    # The starved loop trips OverrunStorm, or first its consequence, TrackingError (the arm drifts
+    # while the law runs 1 cycle in 4; seen under TSan): both are defined faults that hold.
+    check(first["valid"] and first["fault"] in ("overrun_storm", "tracking_error"),
+          f"first fault is overrun_storm or tracking_error "
+          f"(got {first['fault'] if first['valid'] else 'none'})")
+    check("overrun_storm" in sup["faults_seen"], f"overrun_storm detected ({sup['faults_seen']})")
     reaction_ms = (first["monotonic_ns"] - hog_start_ns) * 1e-6
-    print(f"  reaction: overrun_storm {reaction_ms:.0f} ms after the hog started")
+    print(f"  reaction: {first['fault']} {reaction_ms:.0f} ms after the hog started")
     # > 50 overruns in the window at ~1 overrun per 4 ms burst: ~200 ms; 1000 ms allows stalls.
     check(0 < reaction_ms < 1000, f"fault within 1 s of the hog's start (got {reaction_ms:.0f} ms)")
     check(sup["track_cycles_after_fault"] == 0, "no Track command after the fault (Hold only)")
