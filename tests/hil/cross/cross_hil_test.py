@@ -35,26 +35,12 @@ def tail(path, lines=12):
     return "\n".join("    " + line for line in text[-lines:])
 
 
-def build_shim(args, workdir):
-    """The setsockopt shim for qemu-user (qemu_sockopt_shim.c), built with the cross compiler."""
-    source = os.path.join(os.path.dirname(os.path.abspath(__file__)), "qemu_sockopt_shim.c")
-    compiler = shutil.which(args.cross_cc)
-    if compiler is None:
-        print(f"  note: {args.cross_cc} not found; running without the setsockopt shim")
-        return None
-    shim = os.path.join(workdir, "qemu_sockopt_shim.so")
-    subprocess.run([compiler, "-shared", "-fPIC", "-O2", "-Wall", "-Wextra", "-Werror", "-o", shim,
-                    source, "-ldl"], check=True)
-    return shim
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fw", required=True, help="cross-built excavator-fw (aarch64)")
     parser.add_argument("--plant", required=True, help="host excavator-plant")
     parser.add_argument("--qemu", default="qemu-aarch64")
     parser.add_argument("--sysroot", default="/usr/aarch64-linux-gnu")
-    parser.add_argument("--cross-cc", default="aarch64-linux-gnu-gcc")
     parser.add_argument("--config", help="configuration file for the firmware (--config)")
     parser.add_argument("--rate-hz", type=float, default=250.0)
     parser.add_argument("--duration-s", type=float, default=8.0)
@@ -82,11 +68,8 @@ def main():
                  # The valves' command timeout is 10 periods at 1 kHz (docs/protocol.md); at the
                  # reduced rate and with qemu's stalls, 25 periods of this rate.
                  "--command-timeout-ms", f"{max(10.0, 25.0 * 1000.0 / args.rate_hz):.0f}"]
-    fw_cmd = [qemu, "-L", args.sysroot]
-    shim = build_shim(args, workdir)
-    if shim:
-        fw_cmd += ["-E", f"LD_PRELOAD={shim}"]
-    fw_cmd.append(args.fw)
+    # No kernel receive timestamps under qemu-user: the UDP port then stamps on read (docs/bindings.md).
+    fw_cmd = [qemu, "-L", args.sysroot, args.fw]
     # Generous supervisor limits for missed and stale encoder samples and overruns: a
     # qemu-translated program on a shared 2-core machine stalls where an ECU does not. They come
     # from the configuration file (qemu-250hz.toml), which exercises --config in the cross build.
