@@ -19,6 +19,9 @@ constexpr std::uint8_t specifier(std::uint8_t command) noexcept {
   return static_cast<std::uint8_t>(command >> 5U);
 }
 
+/// Most bytes a streamed download without an indicated size may bring (SDO sizes are 32-bit).
+constexpr std::size_t kStreamLimitBytes = 0xFFFFFFFFU;
+
 }  // namespace
 
 SdoServer::SdoServer(ObjectDictionary& od, const SdoServerConfig& config) noexcept
@@ -30,6 +33,7 @@ SdoServer::SdoServer(ObjectDictionary& od, const SdoServerConfig& config) noexce
 void SdoServer::set_enabled(bool enabled) noexcept {
   enabled_ = enabled;
   if (!enabled) {
+    cancel_stream();
     state_ = State::Idle;
     tx_count_ = 0;
   }
@@ -63,6 +67,56 @@ void SdoServer::abort(SdoAbort code) noexcept {
   ++counters_.aborts_sent;
   last_abort_ = code;
   state_ = State::Idle;
+  cancel_stream();
+}
+
+void SdoServer::set_domain_sink(Multiplexer object, SdoDomainSink* sink) noexcept {
+  if (streaming_) {
+    abort(SdoAbort::GeneralError);
+  }
+  sink_object_ = object;
+  sink_ = sink;
+}
+
+void SdoServer::cancel_stream() noexcept {
+  if (streaming_) {
+    streaming_ = false;
+    if (sink_ != nullptr) {  // always set while streaming (set_domain_sink aborts first)
+      sink_->cancel();
+    }
+  }
+}
+
+bool SdoServer::begin_stream() noexcept {
+  stream_crc_ = 0;
+  if (const SdoAbort refused = sink_->begin(size_indicated_ ? size_ : 0, size_indicated_);
+      refused != SdoAbort::None) {
+    abort(refused);
+    return false;
+  }
+  streaming_ = true;
+  return true;
+}
+
+bool SdoServer::stream(std::span<const std::uint8_t> bytes) noexcept {
+  stream_crc_ = crc16(bytes, stream_crc_);
+  if (const SdoAbort refused = sink_->write(bytes); refused != SdoAbort::None) {
+    abort(refused);
+    return false;
+  }
+  return true;
+}
+
+void SdoServer::finish_stream(std::size_t size,
+                              const std::array<std::uint8_t, 8>& response) noexcept {
+  streaming_ = false;  // finish() ends the sink's transfer either way: no cancel() after it
+  if (const SdoAbort refused = sink_->finish(size); refused != SdoAbort::None) {
+    abort(refused);
+    return;
+  }
+  ++counters_.transfers_completed;
+  state_ = State::Idle;
+  respond(response);
 }
 
 SdoAbort SdoServer::select(const CanFrame& frame, bool for_write) noexcept {
@@ -108,6 +162,7 @@ bool SdoServer::on_frame(const CanFrame& frame, std::int64_t now_ns) noexcept {
     if (state_ != State::Idle) {
       ++counters_.aborts_received;
       state_ = State::Idle;
+      cancel_stream();
     } else {
       ++counters_.unexpected;
     }
@@ -243,6 +298,7 @@ void SdoServer::initiate_download(const CanFrame& frame) noexcept {
   const bool expedited = (command & 0x02U) != 0;
   const bool size_indicated = (command & 0x01U) != 0;
   const std::size_t fixed = fixed_size(entry_->type);
+  const bool to_sink = sink_ != nullptr && mux_ == sink_object_;
   if (expedited) {
     std::size_t size = 4;
     if (size_indicated) {
@@ -250,12 +306,30 @@ void SdoServer::initiate_download(const CanFrame& frame) noexcept {
     } else if (fixed != 0 && fixed < 4) {
       size = fixed;  // no size given: the object's own (as CANopenNode)
     }
+    if (to_sink) {
+      size_ = size;
+      size_indicated_ = true;
+      if (begin_stream() && stream({&frame.data[4], size})) {
+        finish_stream(size, header(0x60));
+      }
+      return;
+    }
     std::memcpy(buffer_.data(), &frame.data[4], size);
     finish_write(size, header(0x60));
     return;
   }
   size_indicated_ = size_indicated;
   size_ = size_indicated ? get_u32(&frame.data[4]) : 0;
+  offset_ = 0;
+  toggle_ = 0;
+  if (to_sink) {
+    limit_ = size_indicated ? size_ : kStreamLimitBytes;
+    if (begin_stream()) {
+      state_ = State::DownloadSegment;
+      respond(header(0x60));
+    }
+    return;
+  }
   const std::size_t expected = fixed != 0 ? fixed : entry_->capacity;
   if (size_indicated) {
     if (size_ > expected) {
@@ -291,7 +365,13 @@ void SdoServer::download_segment(const CanFrame& frame) noexcept {
     abort(SdoAbort::LengthTooHigh);
     return;
   }
-  std::memcpy(buffer_.data() + offset_, &frame.data[1], count);
+  if (streaming_) {
+    if (!stream({&frame.data[1], count})) {
+      return;
+    }
+  } else {
+    std::memcpy(buffer_.data() + offset_, &frame.data[1], count);
+  }
   offset_ += count;
   std::array<std::uint8_t, 8> data{};
   data[0] = static_cast<std::uint8_t>(0x20U | (static_cast<unsigned>(toggle) << 4U));
@@ -300,7 +380,11 @@ void SdoServer::download_segment(const CanFrame& frame) noexcept {
       abort(offset_ < size_ ? SdoAbort::LengthTooLow : SdoAbort::LengthTooHigh);
       return;
     }
-    finish_write(offset_, data);
+    if (streaming_) {
+      finish_stream(offset_, data);
+    } else {
+      finish_write(offset_, data);
+    }
     return;
   }
   respond(data);
@@ -380,7 +464,7 @@ void SdoServer::upload_segment(const CanFrame& frame) noexcept {
 }
 
 std::uint8_t SdoServer::next_block_size() const noexcept {
-  const std::size_t room = (limit_ + kSegmentBytes - std::min(offset_, limit_)) / kSegmentBytes;
+  const std::size_t room = (limit_ - std::min(offset_, limit_)) / kSegmentBytes + 1;
   return static_cast<std::uint8_t>(
       std::clamp<std::size_t>(room, 1, std::size_t{config_.block_size}));
 }
@@ -393,22 +477,29 @@ void SdoServer::initiate_block_download(const CanFrame& frame) noexcept {
   }
   size_indicated_ = (command & 0x02U) != 0;
   size_ = size_indicated_ ? get_u32(&frame.data[4]) : 0;
-  const std::size_t fixed = fixed_size(entry_->type);
-  const std::size_t expected = fixed != 0 ? fixed : entry_->capacity;
-  if (size_indicated_) {
-    if (size_ > expected) {
-      abort(SdoAbort::LengthTooHigh);
+  if (sink_ != nullptr && mux_ == sink_object_) {
+    limit_ = size_indicated_ ? size_ : kStreamLimitBytes;
+    if (!begin_stream()) {
       return;
     }
-    if (!is_variable_length(entry_->type) && size_ < expected) {
-      abort(SdoAbort::LengthTooLow);
+  } else {
+    const std::size_t fixed = fixed_size(entry_->type);
+    const std::size_t expected = fixed != 0 ? fixed : entry_->capacity;
+    if (size_indicated_) {
+      if (size_ > expected) {
+        abort(SdoAbort::LengthTooHigh);
+        return;
+      }
+      if (!is_variable_length(entry_->type) && size_ < expected) {
+        abort(SdoAbort::LengthTooLow);
+        return;
+      }
+    }
+    limit_ = size_indicated_ ? size_ : expected;
+    if (limit_ > kSdoServerBufferBytes) {
+      abort(SdoAbort::OutOfMemory);
       return;
     }
-  }
-  limit_ = size_indicated_ ? size_ : expected;
-  if (limit_ > kSdoServerBufferBytes) {
-    abort(SdoAbort::OutOfMemory);
-    return;
   }
   crc_ = (command & 0x04U) != 0 && config_.block_crc;
   offset_ = 0;
@@ -427,12 +518,14 @@ void SdoServer::block_download_segment(const CanFrame& frame) noexcept {
   const auto seqno = static_cast<std::uint8_t>(command & 0x7FU);
   const bool last = (command & 0x80U) != 0;
   if (seqno == sequence_ + 1 && seqno <= block_size_) {
-    const std::size_t at = offset_ + (seqno - 1U) * kSegmentBytes;
+    const std::size_t in_sub_block = (seqno - 1U) * kSegmentBytes;
+    const std::size_t at = offset_ + in_sub_block;
     if (at > 0 && at >= limit_) {
       abort(SdoAbort::LengthTooHigh);
       return;
     }
-    std::memcpy(buffer_.data() + at, &frame.data[1], kSegmentBytes);
+    // Streaming: the buffer holds this sub-block only (127 × 7 bytes at most).
+    std::memcpy(buffer_.data() + (streaming_ ? in_sub_block : at), &frame.data[1], kSegmentBytes);
     sequence_ = seqno;
     if (last) {
       last_segment_ = true;
@@ -451,7 +544,14 @@ void SdoServer::acknowledge_sub_block() noexcept {
   std::array<std::uint8_t, 8> data{};
   data[0] = 0xA2;
   data[1] = sequence_;
-  offset_ += std::size_t{sequence_} * kSegmentBytes;
+  const std::size_t confirmed = std::size_t{sequence_} * kSegmentBytes;
+  // Streaming: the sub-block's bytes are final now, except the last segment's padding, which
+  // only the end frame tells: the last sub-block waits in the buffer for end_block_download().
+  if (streaming_ && !last_segment_ && confirmed > 0 && !stream({buffer_.data(), confirmed})) {
+    return;
+  }
+  pending_ = last_segment_ ? confirmed : 0;
+  offset_ += confirmed;
   sequence_ = 0;
   block_size_ = next_block_size();
   data[2] = block_size_;
@@ -476,12 +576,26 @@ void SdoServer::end_block_download(const CanFrame& frame) noexcept {
     abort(size < size_ ? SdoAbort::LengthTooLow : SdoAbort::LengthTooHigh);
     return;
   }
+  std::array<std::uint8_t, 8> data{};
+  data[0] = 0xA1;
+  if (streaming_) {
+    // The last sub-block, less the padding; unused <= 7 <= pending_ by the checks above unless
+    // the last sub-block was empty (a zero-length value: nothing pending, unused 0).
+    const std::size_t tail = pending_ - std::min(unused, pending_);
+    if (tail > 0 && !stream({buffer_.data(), tail})) {
+      return;
+    }
+    if (crc_ && stream_crc_ != get_u16(&frame.data[1])) {
+      abort(SdoAbort::CrcError);
+      return;
+    }
+    finish_stream(size, data);
+    return;
+  }
   if (crc_ && crc16({buffer_.data(), size}) != get_u16(&frame.data[1])) {
     abort(SdoAbort::CrcError);
     return;
   }
-  std::array<std::uint8_t, 8> data{};
-  data[0] = 0xA1;
   finish_write(size, data);
 }
 

@@ -6,6 +6,7 @@ exc_add_gtest(NAME canopen_unit_tests
     od_test.cpp
     sdo_test.cpp
     sdo_deferred_test.cpp
+    sdo_stream_test.cpp
     pdo_test.cpp
     nmt_emcy_sync_test.cpp
     profiles_test.cpp

@@ -63,6 +63,32 @@ struct SdoServerConfig {
   std::size_t max_frames_per_poll = 4;
 };
 
+/// Receives the download of one DOMAIN object as a stream, so that a value of any size can be
+/// written (CiA 302-3 program data, 1F50h sub 1): the server hands over each piece once the
+/// protocol confirmed it (a segment, a block sub-block) instead of buffering the whole value.
+/// Its calls come from SdoServer::on_frame() and poll(): noexcept and bounded like the server;
+/// what a sink does with the bytes (a file, a flash) is its owner's business.
+class SdoDomainSink {
+ public:
+  SdoDomainSink() = default;
+  SdoDomainSink(const SdoDomainSink&) = delete;
+  SdoDomainSink& operator=(const SdoDomainSink&) = delete;
+  SdoDomainSink(SdoDomainSink&&) = delete;
+  SdoDomainSink& operator=(SdoDomainSink&&) = delete;
+  virtual ~SdoDomainSink() = default;
+
+  /// A download starts: `size` bytes when the client indicated it (`size_indicated`), else 0.
+  /// None accepts; any other code refuses the transfer with that abort.
+  virtual SdoAbort begin(std::size_t size, bool size_indicated) noexcept = 0;
+  /// The next bytes of the value, in order, each byte once. A refusal aborts the transfer.
+  virtual SdoAbort write(std::span<const std::uint8_t> bytes) noexcept = 0;
+  /// Every byte arrived: `size` in all, the indicated size and (block transfer) the CRC checked.
+  /// None confirms the transfer to the client, anything else aborts it with that code.
+  virtual SdoAbort finish(std::size_t size) noexcept = 0;
+  /// The transfer ended without finish(): aborted by either side, timed out, the server disabled.
+  virtual void cancel() noexcept = 0;
+};
+
 /// The SDO server of one node, serving one ObjectDictionary (default SDO: COB-IDs 0x600+node in,
 /// 0x580+node out) and optionally an extension dictionary for the objects the first lacks (an
 /// application's objects built at configuration time: the firmware's configuration parameters).
@@ -86,6 +112,12 @@ class SdoServer {
   /// Configuration time: serve `extension`'s objects too (those the node's own dictionary lacks);
   /// nullptr: none. It must outlive the server.
   void set_extension(ObjectDictionary* extension) noexcept { extension_ = extension; }
+  /// Configuration time: downloads to `object` (a writable DOMAIN entry of the dictionary) go to
+  /// `sink` as a stream, of any size, instead of through ObjectDictionary::write(); nullptr: none.
+  /// The sink must outlive the server or be replaced first: a streamed transfer in progress is
+  /// aborted (0800 0000h, the old sink's cancel()). Uploads of the object are served from the
+  /// dictionary.
+  void set_domain_sink(Multiplexer object, SdoDomainSink* sink) noexcept;
   /// A deferred write waits for complete_deferred().
   [[nodiscard]] bool awaiting_application() const noexcept {
     return state_ == State::AwaitApplication;
@@ -135,6 +167,12 @@ class SdoServer {
   [[nodiscard]] std::uint8_t next_block_size() const noexcept;
   /// Write the transfer's `size` bytes; on success respond `response`. Deferred: wait.
   void finish_write(std::size_t size, const std::array<std::uint8_t, 8>& response) noexcept;
+  /// Streaming: begin the sink's transfer (size_, size_indicated_); false when it refused.
+  [[nodiscard]] bool begin_stream() noexcept;
+  /// Streaming: hand `bytes` to the sink (and the running CRC); false when it refused.
+  [[nodiscard]] bool stream(std::span<const std::uint8_t> bytes) noexcept;
+  void finish_stream(std::size_t size, const std::array<std::uint8_t, 8>& response) noexcept;
+  void cancel_stream() noexcept;
   void abort(SdoAbort code) noexcept;
   void respond(const std::array<std::uint8_t, 8>& data) noexcept;
   [[nodiscard]] std::array<std::uint8_t, 8> header(std::uint8_t command) const noexcept;
@@ -166,6 +204,11 @@ class SdoServer {
   std::size_t tx_count_ = 0;
   SdoCounters counters_{};
   SdoAbort last_abort_ = SdoAbort::None;
+  SdoDomainSink* sink_ = nullptr;
+  Multiplexer sink_object_{};
+  bool streaming_ = false;        // this transfer goes to sink_
+  std::uint16_t stream_crc_ = 0;  // block CRC of the bytes streamed so far
+  std::size_t pending_ = 0;       // streaming: bytes of the last sub-block not yet streamed
 };
 
 struct SdoClientConfig {
