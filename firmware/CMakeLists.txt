@@ -6,7 +6,7 @@ add_library(exc::firmware ALIAS exc_firmware)
 
 # Components, in dependency order. Each subdirectory defines exc_fw_<name> and links it into
 # exc_firmware with target_link_libraries(exc_firmware INTERFACE exc_fw_<name>).
-foreach(component control actuation supervisor executive config parameters app)
+foreach(component control actuation supervisor executive config parameters update app)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${component}/CMakeLists.txt)
     add_subdirectory(${component})
   endif()

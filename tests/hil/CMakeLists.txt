@@ -107,6 +107,24 @@ if(TARGET excavator-fw AND TARGET excavator-plant)
     set_tests_properties(uml.parameters_sdo PROPERTIES LABELS uml TIMEOUT 600 RUN_SERIAL TRUE
                          SKIP_RETURN_CODE 77)
   endif()
+  # Program download (CiA 302-3): excavator-agent, excavator-image and excavator-canopen flash
+  # over the UDP tunnel (refusals, torn transfers, rollback) and over vcan0 in user-mode Linux
+  # (a new build started and READY, a failing one rolled back). docs/deploy.md.
+  if(TARGET excavator-canopen AND TARGET excavator-agent)
+    set(EXC_FLASH_PROGRAMS --agent $<TARGET_FILE:excavator-agent>
+        --image-tool $<TARGET_FILE:excavator-image> --canopen $<TARGET_FILE:excavator-canopen>
+        --fw $<TARGET_FILE:excavator-fw>)
+    add_test(NAME hil.program_download
+      COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/program_download_test.py
+              ${EXC_FLASH_PROGRAMS} --port-base ${port})
+    set_tests_properties(hil.program_download PROPERTIES LABELS hil TIMEOUT 300 RUN_SERIAL TRUE)
+    math(EXPR port "${port} + 10")
+    add_test(NAME uml.program_download
+      COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/program_download_test.py
+              ${EXC_FLASH_PROGRAMS} --plant $<TARGET_FILE:excavator-plant>
+              --uml-run ${PROJECT_SOURCE_DIR}/tests/uml/uml-run.sh)
+    set_tests_properties(uml.program_download PROPERTIES LABELS uml TIMEOUT 900 RUN_SERIAL TRUE)
+  endif()
   add_test(NAME uml.hil_vcan
     COMMAND /usr/bin/python3 ${EXC_HIL_DRIVER} uml ${EXC_HIL_PROGRAMS}
             --uml-run ${PROJECT_SOURCE_DIR}/tests/uml/uml-run.sh --uml-rate-hz 10)

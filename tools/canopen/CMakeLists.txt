@@ -14,7 +14,7 @@ exc_target_defaults(exc_canopen_tool)
 add_executable(excavator-canopen src/canopen_main.cpp)
 exc_target_defaults(excavator-canopen)
 target_link_libraries(excavator-canopen PRIVATE exc_canopen_tool exc_monitor exc::hal_bindings
-                                                exc::fw_parameters CLI11::CLI11)
+                                                exc::fw_parameters exc::fw_update CLI11::CLI11)
 target_compile_definitions(excavator-canopen PRIVATE EXC_PROJECT_VERSION="${PROJECT_VERSION}")
 # GCC 12 at -O2 reports a potential null dereference inside std::string where it inlines CLI11
 # 2.1's detail::split(): the same false positive as in hal/params (its CMakeLists.txt).

@@ -1,14 +1,14 @@
 // excavator-eds: writes the CiA 306 EDS of each device type of the arm's CANopen network (CiA 406
-// encoder, CiA 408 valve, the CiA 302 controller) and the DCF of each configured node, from the
-// same constexpr tables the code runs on; dumps a table as JSON (for the independent check in
-// tests/unit/canopen/check_eds.py); reads a vendor's EDS/DCF and prints what a manager takes
-// from it. A machine valve's DCF carries its joint's settings (exc::hal::configure_machine_valve:
-// the torque scale 2101h, the status TPDO's SYNC start), so that the CiA 302 boot from these DCFs
-// and from the dictionaries is the same.
+// encoder, CiA 408 valve, the CiA 302 controller, the CiA 302-3 program download agent) and the DCF
+// of each configured node, from the same constexpr tables the code runs on; dumps a table as JSON
+// (for the independent check in tests/unit/canopen/check_eds.py); reads a vendor's EDS/DCF and
+// prints what a manager takes from it. A machine valve's DCF carries its joint's settings
+// (exc::hal::configure_machine_valve: the torque scale 2101h, the status TPDO's SYNC start), so
+// that the CiA 302 boot from these DCFs and from the dictionaries is the same.
 //
-//   excavator-eds --device encoder|valve|controller [--dcf --node-id N] [-o FILE]
+//   excavator-eds --device encoder|valve|controller|agent [--dcf --node-id N] [-o FILE]
 //   excavator-eds --device encoder --tables FILE.json [--node-id N]
-//   excavator-eds --machine DIR        the 3 EDS files and the 7 DCF files of the machine
+//   excavator-eds --machine DIR        the 4 EDS files and the 7 DCF files of the machine
 //   excavator-eds --check FILE [--node-id N]
 //
 // Exit status: 0 ok, 2 bad arguments or a file refused (the message names section and key).
@@ -27,6 +27,7 @@
 #include "exc/canopen/profiles/cia406_encoder.hpp"
 #include "exc/canopen/profiles/cia408_valve.hpp"
 #include "exc/canopen/profiles/controller.hpp"
+#include "exc/canopen/profiles/program_download.hpp"
 #include "exc/hal/network.hpp"
 
 namespace {
@@ -34,7 +35,7 @@ namespace {
 using namespace exc::canopen;
 
 constexpr const char* kUsage =
-    "usage: excavator-eds --device encoder|valve|controller [--dcf] [--node-id N] [-o FILE]\n"
+    "usage: excavator-eds --device encoder|valve|controller|agent [--dcf] [--node-id N] [-o FILE]\n"
     "       excavator-eds --device TYPE --tables FILE.json [--node-id N]\n"
     "       excavator-eds --machine DIR\n"
     "       excavator-eds --check FILE [--node-id N]\n";
@@ -44,6 +45,7 @@ struct Built {
   std::unique_ptr<cia406::Encoder> encoder;
   std::unique_ptr<cia408::Valve> valve;
   std::unique_ptr<manager::Controller> controller;
+  std::unique_ptr<program::Agent> agent;
   ObjectDictionary* od = nullptr;
   DeviceDescription description;
 };
@@ -80,6 +82,13 @@ std::optional<Built> build(std::string_view type, std::uint8_t node_id) {
     b.description.layout = manager::kLayout;
     b.description.simple_boot_up_master = true;
     b.description.simple_boot_up_slave = false;
+  } else if (type == "agent") {
+    b.agent = std::make_unique<program::Agent>(node_id);
+    b.od = &b.agent->od();
+    b.description.file_name = "program_agent.eds";
+    b.description.product_name = "Excavator ECU program download agent (CiA 302-3)";
+    b.description.description = "Receives ed25519-signed firmware images into two slots";
+    b.description.layout = program::kLayout;
   } else {
     return std::nullopt;
   }
@@ -172,7 +181,7 @@ std::string node_dcf(std::string_view type, std::uint8_t node_id, std::string_vi
 }
 
 int machine(const std::string& dir) {
-  for (const char* type : {"encoder", "valve", "controller"}) {
+  for (const char* type : {"encoder", "valve", "controller", "agent"}) {
     std::optional<Built> b = build(type, type == std::string_view("controller") ? 1 : 0);
     if (!write_file(dir + "/" + b->description.file_name, write_eds(*b->od, b->description))) {
       return 2;
@@ -304,7 +313,7 @@ int main(int argc, char** argv) {
       static_cast<std::uint8_t>(node_id < 0 ? (device == "controller" ? 1 : 0) : node_id);
   std::optional<Built> b = build(device, id);
   if (!b) {
-    std::cerr << "excavator-eds: --device must be encoder, valve or controller\n" << kUsage;
+    std::cerr << "excavator-eds: --device must be encoder, valve, controller or agent\n" << kUsage;
     return 2;
   }
   if (!tables.empty()) {

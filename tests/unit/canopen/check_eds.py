@@ -39,7 +39,7 @@ NODES = [("controller", 0x01, "controller"), ("encoder", 0x11, "encoder_boom"),
          ("valve", 0x21, "valve_boom"), ("valve", 0x22, "valve_stick"),
          ("valve", 0x23, "valve_bucket")]
 EDS_FILES = {"encoder": "cia406_encoder.eds", "valve": "cia408_valve.eds",
-             "controller": "controller.eds"}
+             "controller": "controller.eds", "agent": "program_agent.eds"}
 
 
 def cia306_number(text, node_id):

@@ -21,10 +21,12 @@
 #include <vector>
 
 #include "exc/canopen/communication.hpp"
+#include "exc/canopen/profiles/program_download.hpp"
 #include "exc/canopen/sdo_abort.hpp"
 #include "exc/canopen/types.hpp"
 #include "exc/fw/config.hpp"
 #include "exc/fw/parameters.hpp"
+#include "exc/fw/update_image.hpp"
 #include "exc/hal/can_port_factory.hpp"
 #include "exc/hal/clock.hpp"
 #include "exc/tools/canopen_value.hpp"
@@ -54,6 +56,9 @@ constexpr const char* kFooter = R"(Subcommands (each ends with one result line):
   info NODE          1000h, 1008h, 1009h, 100Ah, 1018h sub 1..4 ("absent" where the node has none)
   params dump [--node N]                 the controller's configuration objects (3000h..) as TOML
   params load FILE [--store] [--node N]  make them FILE's (as excavator-fw reads it), then 1010h
+  flash IMAGE [--node N] [--no-start] [--ready-timeout-s S]   program download (CiA 302-3) to
+                     excavator-agent (node 7Dh): clear, 1F50h block download, start, wait for
+                     the new firmware's READY (1F57h); exit 1 when refused or rolled back
 NODE 1..127 (decimal or 0x11); INDEX hexadecimal (0x1018 or 1018h); SUB 0..255 (decimal, 0x0A,
 0Ah). Types (CiA 301, little-endian): u8 u16 u32 u64 i8 i16 i32 i64 r32 (REAL32) r64 (REAL64)
 bool str (VISIBLE_STRING) hex (the bytes as they are: "01 02 0a").
@@ -669,6 +674,169 @@ int params_load(const Common& common, const std::string& node_argument, const st
   });
 }
 
+std::string flash_status_text(std::uint32_t status) {
+  using exc::canopen::program::FlashDetail;
+  using exc::canopen::program::FlashError;
+  static constexpr std::array<const char*, 8> kErrors{
+      "no error",          "no valid program",  "data format unknown",   "data format error",
+      "flash not cleared", "flash write error", "general address error", "flash secured"};
+  static constexpr std::array<const char*, 11> kDetails{
+      "",
+      "not an image (magic)",
+      "malformed header",
+      "wrong target",
+      "bad signature",
+      "truncated",
+      "transfer aborted: nothing installed",
+      "storing the slot failed",
+      "the new firmware was not READY in time: rolled back",
+      "the new firmware could not be started: rolled back",
+      "rolled back, and the previous firmware did not start either"};
+  const auto error = static_cast<std::size_t>(exc::canopen::program::flash_error(status));
+  const auto detail = static_cast<std::size_t>(exc::canopen::program::flash_detail(status));
+  std::string text = hex32(status) + " (";
+  text += error < kErrors.size() ? kErrors[error]
+          : error == static_cast<std::size_t>(FlashError::Unspecified)
+              ? "unspecified error"
+              : "error " + std::to_string(error);
+  if (detail != static_cast<std::size_t>(FlashDetail::None)) {
+    text += ": ";
+    text += detail < kDetails.size() ? kDetails[detail] : "detail " + std::to_string(detail);
+  }
+  if ((status & exc::canopen::program::kFlashInProgress) != 0) {
+    text += ", in progress";
+  }
+  return text + ")";
+}
+
+struct FlashArguments {
+  std::string image;
+  std::string node = "0x7D";
+  bool no_start = false;
+  double ready_timeout_s = 60.0;
+};
+
+/// Program download per CiA 302-3 to excavator-agent: 1F51h clear, 1F50h block download, 1F57h,
+/// 1F51h start, 1F57h until no longer in progress; 1F56h before and after.
+int flash(const Common& common, const FlashArguments& arguments) {
+  namespace program = exc::canopen::program;
+  const auto parsed = exc::tools::parse_node(arguments.node, false);
+  if (!parsed.value) {
+    return fail(kExitCommandLine, "--node: " + parsed.error);
+  }
+  const std::uint8_t node = *parsed.value;
+  std::ifstream in(arguments.image, std::ios::binary);
+  const std::vector<std::uint8_t> image((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
+  if (!in.good() && !in.eof()) {
+    return fail(kExitCommandLine, "cannot read " + arguments.image);
+  }
+  exc::fw::update::ImageHeader header;
+  if (const auto error = exc::fw::update::decode_header(image, header);
+      error != exc::fw::update::ImageError::None) {
+    return fail(kExitCommandLine, arguments.image + ": " +
+                                      std::string(exc::fw::update::image_error_text(error)) +
+                                      " (sign it with excavator-image sign)");
+  }
+  return with_client(common, [&](exc::tools::ServiceClient& client, exc::hal::Clock& clock) {
+    const auto read_u32 = [&](std::uint16_t index, std::uint32_t& value) {
+      TransferReport report = client.upload(node, {index, 1}, SdoTransferMode::Auto);
+      if (report.status != ServiceStatus::Done) {
+        return report_failure(report, object_text(node, {index, 1}), common.timeout_ms);
+      }
+      if (report.value.size() != 4) {
+        return fail(kExitNode, object_text(node, {index, 1}) + ": " +
+                                   bytes_text(report.value.size()) + ", not an UNSIGNED32");
+      }
+      value = exc::canopen::get_u32(report.value.data());
+      return kExitOk;
+    };
+    const auto control = [&](program::Control command, const char* name) {
+      const std::array<std::uint8_t, 1> value{static_cast<std::uint8_t>(command)};
+      TransferReport report =
+          client.download(node, {program::kProgramControl, 1}, value, SdoTransferMode::Expedited);
+      if (report.status != ServiceStatus::Done) {
+        return report_failure(report, std::string("program control ") + name, common.timeout_ms);
+      }
+      return kExitOk;
+    };
+    std::uint32_t before = 0;
+    if (const int status = read_u32(program::kSoftwareIdentification, before); status != kExitOk) {
+      return status;
+    }
+    (void)std::printf(
+        "flash: %s runs software id %u; sending %s version %s (software id "
+        "%u, %zu bytes)\n",
+        node_text(node).c_str(), before, header.target.c_str(), header.version.c_str(),
+        header.software_id, image.size());
+    (void)std::fflush(stdout);
+    if (const int status = control(program::Control::Clear, "clear"); status != kExitOk) {
+      return status;
+    }
+    const std::int64_t start_ns = clock.now_ns();
+    TransferReport report;
+    {
+      Progress progress(clock, true, "program download");
+      report = client.download(node, {program::kProgramData, 1}, image, SdoTransferMode::Block,
+                               progress.callback());
+    }
+    const double seconds = static_cast<double>(clock.now_ns() - start_ns) * 1e-9;
+    std::uint32_t status_word = 0;
+    if (report.status != ServiceStatus::Done) {
+      const int status = report_failure(report, "program data 1F50h", common.timeout_ms);
+      if (report.status == ServiceStatus::ServerAbort &&
+          read_u32(program::kFlashStatus, status_word) == kExitOk) {
+        (void)fail(status, "flash status " + flash_status_text(status_word));
+      }
+      return status;
+    }
+    (void)std::printf("flash: %zu bytes in %.2f s (%.1f kB/s, block transfer)\n", image.size(),
+                      seconds, static_cast<double>(image.size()) / seconds / 1000.0);
+    if (const int status = read_u32(program::kFlashStatus, status_word); status != kExitOk) {
+      return status;
+    }
+    if (status_word != 0) {
+      return fail(kExitNode,
+                  "the agent refused the image: flash status " + flash_status_text(status_word));
+    }
+    if (arguments.no_start) {
+      (void)std::printf("flash: image verified and stored; not started (--no-start)\n");
+      return kExitOk;
+    }
+    if (const int status = control(program::Control::Start, "start"); status != kExitOk) {
+      return status;
+    }
+    const std::int64_t give_up_ns =
+        clock.now_ns() + static_cast<std::int64_t>(arguments.ready_timeout_s * 1e9);
+    while (true) {
+      if (const int status = read_u32(program::kFlashStatus, status_word); status != kExitOk) {
+        return status;
+      }
+      if ((status_word & program::kFlashInProgress) == 0) {
+        break;
+      }
+      if (clock.now_ns() > give_up_ns || g_interrupt.load()) {
+        return fail(kExitNode, "the agent is still waiting for the new firmware after " +
+                                   std::to_string(arguments.ready_timeout_s) + " s (flash status " +
+                                   flash_status_text(status_word) + ")");
+      }
+      clock.sleep_until(clock.now_ns() + 200'000'000);
+    }
+    std::uint32_t after = 0;
+    if (const int status = read_u32(program::kSoftwareIdentification, after); status != kExitOk) {
+      return status;
+    }
+    if (status_word != 0) {
+      return fail(kExitNode, "flash status " + flash_status_text(status_word) +
+                                 "; node runs software id " + std::to_string(after));
+    }
+    (void)std::printf("flash: ok: %s runs software id %u (version %s), READY, %.1f s in all\n",
+                      node_text(node).c_str(), after, header.version.c_str(),
+                      static_cast<double>(clock.now_ns() - start_ns) * 1e-9);
+    return kExitOk;
+  });
+}
+
 int run(int argc, char** argv) {
   CLI::App app{
       "excavator-canopen: CANopen service of one node over any binding (SocketCAN, UDP tunnel):\n"
@@ -757,6 +925,19 @@ int run(int argc, char** argv) {
   load->add_option("FILE", params_file, "a configuration file (excavator-fw --config)")->required();
   load->add_flag("--store", params_store, "then store them (1010h sub 1, \"save\")");
 
+  FlashArguments flash_arguments;
+  CLI::App* flash_command = app.add_subcommand(
+      "flash", "program download (CiA 302-3) of a signed image to excavator-agent");
+  flash_command->add_option("IMAGE", flash_arguments.image, "the image (excavator-image sign)")
+      ->required();
+  flash_command->add_option("--node", flash_arguments.node, "the agent's node id (default 0x7D)");
+  flash_command->add_flag("--no-start", flash_arguments.no_start,
+                          "download and verify only; start later with 1F51h = 1");
+  flash_command
+      ->add_option("--ready-timeout-s", flash_arguments.ready_timeout_s,
+                   "wait this long for the agent's verdict after start (default 60)")
+      ->check(CLI::Range(1.0, 3600.0));
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -793,6 +974,9 @@ int run(int argc, char** argv) {
   if (load->parsed()) {
     return params_load(common, params_node, params_file, params_store);
   }
+  if (flash_command->parsed()) {
+    return flash(common, flash_arguments);
+  }
   if (params->parsed()) {
     return fail(kExitCommandLine, "params: a subcommand is required: dump or load (see --help)");
   }
@@ -806,7 +990,8 @@ int run(int argc, char** argv) {
                 "nmt: a subcommand is required: start, stop, preop, reset or reset-comm (see "
                 "--help)");
   }
-  return fail(kExitCommandLine, "a subcommand is required: sdo, nmt, info or params (see --help)");
+  return fail(kExitCommandLine,
+              "a subcommand is required: sdo, nmt, info, params or flash (see --help)");
 }
 
 }  // namespace
