@@ -320,23 +320,28 @@ void ProgramAgent::read_controller(std::uint8_t sub, std::int64_t now_ns) {
 void ProgramAgent::on_read_done(std::int64_t now_ns) {
   const std::uint8_t sub = reading_sub_;
   reading_sub_ = 0;
-  const bool answered = client_.result().status == SdoClientStatus::Done;
+  // A controller that answers with an abort is running but says nothing: it counts as
+  // answered and not writable (refuse), and not READY.
+  const bool done = client_.result().status == SdoClientStatus::Done;
+  const bool answered = done || client_.result().aborted_by_server;
   view_.answered = answered;
   view_.seen_ns = now_ns;
-  if (answered && sub == kStatusState) {
-    view_.state = read_buffer_[0];
-  } else if (answered && sub == kStatusWritable) {
-    view_.writable = read_buffer_[0] != 0;
+  if (sub == kStatusState) {
+    view_.state = done ? read_buffer_[0] : 0;
+  } else if (sub == kStatusWritable) {
+    view_.writable = done && read_buffer_[0] != 0;
   }
   if (sub == kStatusWritable && pending_ != Pending::None) {
     const Pending request = pending_;
     pending_ = Pending::None;
-    const SdoAbort verdict = decide(request, now_ns);
-    (void)device_.node().sdo().complete_deferred(verdict);
+    // The tool may have given up meanwhile (its abort, the server's timeout): then nothing is
+    // done, as nothing was confirmed.
+    if (device_.node().sdo().awaiting_application()) {
+      (void)device_.node().sdo().complete_deferred(decide(request, now_ns));
+    }
     return;
   }
-  if (sub == kStatusState && watch_ != Watch::None && answered &&
-      read_started_ns_ >= restarted_ns_ &&
+  if (sub == kStatusState && watch_ != Watch::None && done && read_started_ns_ >= restarted_ns_ &&
       (view_.state == kStateReady || view_.state == kStateRun)) {
     if (watch_ == Watch::NewFirmware) {
       set_status(FlashError::None, FlashDetail::None);

@@ -172,6 +172,10 @@ class AgentRig : public ::testing::Test {
     if (up || controller_forced_) {
       n = controller_sdo_.poll(now, out);
       for (std::size_t i = 0; i < n; ++i) {
+        if (controller_aborts_) {  // a controller without 2F00h: abort 0602 0000h instead
+          out[i].data[0] = 0x80;
+          exc::canopen::put_u32(&out[i].data[4], 0x06020000);
+        }
         (void)controller_port_.send(out[i]);
       }
     }
@@ -268,6 +272,7 @@ class AgentRig : public ::testing::Test {
   exc::canopen::ObjectDictionary controller_od_;
   exc::canopen::SdoServer controller_sdo_;
   bool controller_forced_ = false;  // answers whatever runs
+  bool controller_aborts_ = false;  // answers every read with an SDO abort
   SdoClient tool_;
   PublicKey public_key_{};
   SecretKey secret_key_{};
@@ -437,6 +442,25 @@ TEST_F(AgentRig, NothingIsStoppedClearedOrStartedWhileTheArmRuns) {
   EXPECT_EQ(control(Control::Start), SdoAbort::None);
   EXPECT_EQ(wait_flash(), 0U);
   EXPECT_EQ(link(), "b");
+}
+
+TEST_F(AgentRig, AControllerThatAnswersWithAnAbortIsNotTakenForAStoppedOne) {
+  open_agent();
+  idle(400);
+  controller_aborts_ = true;  // running, but its state cannot be read
+  EXPECT_EQ(control(Control::Clear), SdoAbort::DeviceState);
+  EXPECT_EQ(control(Control::Stop), SdoAbort::DeviceState);
+  EXPECT_EQ(runner_.stops, 0);
+  controller_aborts_ = false;
+  EXPECT_EQ(control(Control::Clear), SdoAbort::None);
+  ASSERT_EQ(download(image("healthy aborting", 11)), SdoAbort::None);
+  // The new firmware starts, then answers every read with an abort: never READY, rolled back.
+  controller_forced_ = true;
+  EXPECT_EQ(control(Control::Start), SdoAbort::None);
+  controller_aborts_ = true;
+  const std::uint32_t status = wait_flash();
+  EXPECT_EQ(flash_detail(status), FlashDetail::NotReady);
+  EXPECT_EQ(link(), "a");
 }
 
 TEST_F(AgentRig, StopAndStartOfTheInstalledFirmwareAndUnsupportedCommands) {
