@@ -17,11 +17,15 @@ that the agent never sees it READY:
      back after --ready-timeout-s, and the previous slot runs again.
 User-mode Linux (label uml), over vcan0: the plant, the agent with the firmware as its child,
 and the tool on one bus:
-  5. a new build is flashed, started and READY (the firmware's own 2F00h); then a build that
-     fails at once (/bin/false, signed) is rolled back and the previous firmware is READY again.
+  5. the installed firmware, started by the agent, is READY (its own 2F00h); a build that fails
+     at once (/bin/false, signed) is downloaded, started, not READY in time and rolled back, and
+     the previous firmware is READY again;
+  6. with --full, first a new build of excavator-fw is flashed, started and READY. Not in ctest:
+     SDO over vcan0 in user-mode Linux moves about 3.5 kB/s (1.48 MB of the 1.85 MB stripped debug
+     build in 400 s), so that one flash takes ~9 min (docs/deploy.md section 11).
 
 Usage: program_download_test.py --agent PATH --image-tool PATH --canopen PATH --fw PATH
-       [--port-base N] [--uml-run PATH --plant PATH]
+       [--port-base N] [--uml-run PATH --plant PATH [--full]]
 """
 import argparse
 import os
@@ -264,6 +268,10 @@ def scenario_uml(args):
         tool = f"{args.canopen} --bus socketcan:vcan0 --timeout-ms 3000"
         log = os.path.join(workdir, "steps.log")
         slots = os.path.join(workdir, "slots")
+        full_steps = (f"step flash_good {tool} flash {good} --ready-timeout-s 150\n"
+                      f"step link_good readlink {slots}/current\n"
+                      f"step ready_good wait_state 2\n") if args.full else ""
+        previous = "b" if args.full else "a"
         inner = f"""
 step() {{ name=$1; shift; "$@" >> {log} 2>&1; echo "== $name rc=$?" >> {log}; }}
 state() {{ {tool} sdo read 1 0x2F00 1 --type u8 2>/dev/null | sed -n 's/.* = \\([0-9]*\\) (.*/\\1/p'; }}
@@ -273,19 +281,16 @@ wait_state() {{ i=0; while [ $i -lt 90 ]; do s=$(state); echo "state $s" >> {log
   > {workdir}/plant.err 2>&1 & plant=$!
 sleep 0.3
 {args.agent} --bus socketcan:vcan0 --slots {slots} --key {workdir}/vendor.pub --initial {fw} \
-  --child --ready-timeout-s 90 -- {fw_args} > {workdir}/agent.err 2>&1 & agent=$!
+  --child --ready-timeout-s {90 if args.full else 40} -- {fw_args} > {workdir}/agent.err 2>&1 & agent=$!
 step ready wait_state 2
-step flash_good {tool} flash {good} --ready-timeout-s 150
-step link_good readlink {slots}/current
-step ready_good wait_state 2
-step flash_failing {tool} flash {failing} --ready-timeout-s 150
+{full_steps}step flash_failing {tool} flash {failing} --ready-timeout-s 150
 step link_back readlink {slots}/current
 step ready_back wait_state 2
 kill -TERM $agent; wait $agent
 kill -TERM $plant; wait $plant
 exit 0
 """
-        timeout_s = int(3 * (boot_allow_s + 30) + 420)
+        timeout_s = int(3 * (boot_allow_s + 30) + (900 if args.full else 120))
         result = subprocess.run([args.uml_run, "-t", str(timeout_s), inner], capture_output=True,
                                 text=True, timeout=timeout_s + 60)
         print("\n".join("    " + l for l in (result.stdout + result.stderr).splitlines()[-10:]))
@@ -312,13 +317,15 @@ exit 0
         out = lambda name: steps.get(name, (None, ""))[1]  # noqa: E731
         check(result.returncode == 0, f"uml run exit status 0 ({result.returncode})")
         check(rc("ready") == 0, "the installed firmware, started by the agent, reported READY")
-        check(rc("flash_good") == 0 and "software id 2" in out("flash_good"),
-              "a new build is flashed over vcan0, started and READY (software id 2)")
-        check(out("link_good").strip() == "b", "it runs from slot b")
-        check(rc("ready_good") == 0, "the controller reports READY")
+        if args.full:
+            check(rc("flash_good") == 0 and "software id 2" in out("flash_good"),
+                  "a new build is flashed over vcan0, started and READY (software id 2)")
+            check(out("link_good").strip() == "b", "it runs from slot b")
+            check(rc("ready_good") == 0, "the controller reports READY")
         check(rc("flash_failing") == 1 and "rolled back" in out("flash_failing"),
               "a build that fails is rolled back")
-        check(out("link_back").strip() == "b", "slot b (the previous build) is current again")
+        check(out("link_back").strip() == previous,
+              f"slot {previous} (the previous build) is current again")
         check(rc("ready_back") == 0, "and READY again")
 
 
@@ -331,6 +338,8 @@ def main():
     parser.add_argument("--port-base", type=int, default=47400)
     parser.add_argument("--uml-run")
     parser.add_argument("--plant")
+    parser.add_argument("--full", action="store_true",
+                        help="uml: flash a new build of excavator-fw first (~9 min)")
     args = parser.parse_args()
     if args.uml_run:
         scenario_uml(args)

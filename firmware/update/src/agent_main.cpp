@@ -141,6 +141,11 @@ int run(int argc, char** argv) {
     }
     if (status == exc::hal::ReceiveStatus::Frame) {
       agent.on_frame(frame, now_ns);
+      // Then whatever else is queued (a block transfer's sub-block arrives in bursts).
+      for (int more = 0; more < 256 && port.receive(frame, 0) == exc::hal::ReceiveStatus::Frame;
+           ++more) {
+        agent.on_frame(frame, now_ns);
+      }
     }
     const std::size_t n = agent.poll(now_ns, out);
     for (std::size_t i = 0; i < n; ++i) {

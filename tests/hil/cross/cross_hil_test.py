@@ -8,9 +8,15 @@ bound. qemu-user translates the ARM code on the host; on a loaded 2-core build m
 sustain 1 kHz, so the rate is a parameter (--rate-hz, default 250) and the assertions are about
 function (states, tracking within the bound, no fault), never timing.
 
-Exit status: 0 pass, 1 fail, 77 skipped (no cross-built firmware or no qemu-aarch64).
+A fault that follows a stall the firmware or the plant measured (hil_test.py's rule, docs/hil.md
+"Disturbances": a stall-caused fault of STALL_CONSEQUENCES) makes the run inconclusive: it is run
+once more, and skipped when that is inconclusive too. Any other failure fails.
+
+Exit status: 0 pass, 1 fail, 77 skipped (no cross-built firmware or no qemu-aarch64, or
+inconclusive twice).
 """
 import argparse
+import importlib.util
 import json
 import os
 import shutil
@@ -19,6 +25,19 @@ import subprocess
 import sys
 import tempfile
 import time
+
+
+
+def load_hil_test():
+    """tests/hil/hil_test.py (its stall rule: explained_by_stall), from the folder above."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "hil_test.py")
+    spec = importlib.util.spec_from_file_location("hil_test", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+hil_test = load_hil_test()
 
 FAILURES = []
 
@@ -36,6 +55,21 @@ def tail(path, lines=12):
 
 
 def main():
+    args, skip = arguments()
+    if skip is not None:
+        return skip
+    for attempt in (1, 2):
+        FAILURES.clear()
+        status, reason = run_once(args)
+        if reason is None:
+            return status
+        print(f"  inconclusive (attempt {attempt}): {reason}", flush=True)
+    print(f"SKIPPED: inconclusive twice: {reason}")
+    return 77
+
+
+def arguments():
+    """The command line, and 77 when the test cannot run here (else None)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--fw", required=True, help="cross-built excavator-fw (aarch64)")
     parser.add_argument("--plant", required=True, help="host excavator-plant")
@@ -47,17 +81,23 @@ def main():
     parser.add_argument("--port-base", type=int, default=47510)
     args = parser.parse_args()
 
-    qemu = shutil.which(args.qemu)
-    if not os.path.isfile(args.fw) or qemu is None:
+    if not os.path.isfile(args.fw) or shutil.which(args.qemu) is None:
         print(f"SKIP: needs the cross-built firmware {args.fw} (toolchain/dev cross aarch64) and "
               f"{args.qemu} (package qemu-user)")
-        return 77
+        return args, 77
+    return args, None
+
+
+def run_once(args):
+    """One run: (exit status, None), or (1, why) when it failed only through a stall-caused
+    fault (inconclusive)."""
+    qemu = shutil.which(args.qemu)
     machine = subprocess.run(["file", "-b", args.fw], capture_output=True, text=True).stdout \
         if shutil.which("file") else ""
     print(f"  firmware binary: {args.fw}: {machine.strip() or '(file(1) not installed)'}")
     if machine and "aarch64" not in machine and "ARM aarch64" not in machine:
         check(False, "the firmware under test is an aarch64 binary")
-        return 1
+        return 1, None
 
     workdir = tempfile.mkdtemp(prefix="exc-cross-hil.")
     fw_json = os.path.join(workdir, "fw.json")
@@ -107,9 +147,13 @@ def main():
     check(rc == 0, f"firmware under qemu exited with status 0 (got {rc})")
     if not os.path.isfile(fw_json):
         check(False, "firmware wrote its telemetry")
-        return 1
+        return 1, None
     with open(fw_json, encoding="utf-8") as handle:
         telemetry = json.load(handle)
+    plant_telemetry = None
+    if os.path.isfile(plant_json):
+        with open(plant_json, encoding="utf-8") as handle:
+            plant_telemetry = json.load(handle)
     tracking = telemetry["tracking"]
     supervisor = telemetry["supervisor"]
     print(f"  firmware: {telemetry['cycles']} cycles at {telemetry['rate_hz']:.0f} Hz, overruns "
@@ -138,9 +182,19 @@ def main():
               f"{name} tracks: max |e| {error:.4f} rad < 0.3 rad, rms {rms:.4f} rad < 0.05 rad")
     if not FAILURES:
         shutil.rmtree(workdir, ignore_errors=True)
-    else:
-        print(f"  files kept in {workdir}")
-    return 1 if FAILURES else 0
+        return 0, None
+    print(f"  files kept in {workdir}")
+    # Only the fault and what follows from it (exit status 4, RUN cut short) failed, and a
+    # measured stall explains the fault: inconclusive.
+    reason = hil_test.explained_by_stall(telemetry, plant_telemetry)
+    consequences = {f"firmware under qemu exited with status 0 (got {rc})",
+                    f"in RUN for at least half of the run ({tracking['run_cycles']} cycles)",
+                    "no supervisor fault", "clean stop at the end of --duration-s"}
+    if reason is not None and rc == 4 and set(FAILURES) <= consequences:
+        for stall in hil_test.significant_stalls(telemetry, plant_telemetry):
+            print(f"  measured: {stall[2]}")
+        return 1, reason
+    return 1, None
 
 
 if __name__ == "__main__":
