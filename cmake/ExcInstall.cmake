@@ -3,14 +3,17 @@
 #
 # fw (excavator-fw: the ECU)
 #   bin/excavator-fw                                      the controller
+#   bin/excavator-agent                                   program download over the bus
+#   libexec/excavator/excavator-fw-current                what the unit runs: the agent's slot
 #   etc/excavator/excavator-fw.toml                       the service's configuration (tuned law)
 #   etc/excavator/paper.toml, tuned.toml                  the shipped configurations
 #   lib/systemd/system/excavator-fw.service               the controller, SCHED_FIFO, pinned
 #   lib/systemd/system/excavator-can@.service             CAN interface set-up (1 Mbit/s, restart-ms)
+#   lib/systemd/system/excavator-agent.service            the program download agent (as root)
 #   share/doc/excavator-arm-controller/                   deploy.md and the other docs, examples
 # tools (excavator-tools: the PC side)
 #   bin/excavator-plant, excavator-sim, excavator-eds, excavator-replay, excavator-monitor,
-#       excavator-canopen
+#       excavator-canopen, excavator-image
 # dev (excavator-dev: the SDK)
 #   include/exc/...                                       the public headers of the libraries
 #   lib/libexc_*.a                                        the static libraries
@@ -63,9 +66,9 @@ set(EXC_DEPLOY_DIR ${PROJECT_SOURCE_DIR}/firmware/deploy)
 set(EXC_DEPLOY_GENERATED ${PROJECT_BINARY_DIR}/deploy)
 
 # Programs (only those this configuration builds) and their component.
-set(EXC_PROGRAMS_fw excavator-fw)
+set(EXC_PROGRAMS_fw excavator-fw excavator-agent)
 set(EXC_PROGRAMS_tools excavator-plant excavator-sim excavator-eds excavator-replay
-                       excavator-monitor excavator-canopen)
+                       excavator-monitor excavator-canopen excavator-image)
 set(EXC_INSTALLED_PROGRAMS "")
 foreach(component fw tools)
   foreach(program IN LISTS EXC_PROGRAMS_${component})
@@ -94,7 +97,8 @@ install(CODE "
   set(EXC_CAN_RESTART_MS \"${EXC_CAN_RESTART_MS}\")
   set(EXC_IP \"${EXC_IP}\")
   foreach(pair BINDIR=${CMAKE_INSTALL_BINDIR} CONFDIR=${EXC_INSTALL_CONFDIR}
-               UNITDIR=${EXC_INSTALL_UNITDIR} DOCDIR=${CMAKE_INSTALL_DOCDIR})
+               UNITDIR=${EXC_INSTALL_UNITDIR} DOCDIR=${CMAKE_INSTALL_DOCDIR}
+               LIBEXECDIR=${CMAKE_INSTALL_LIBEXECDIR})
     string(REPLACE \"=\" \";\" pair \"\${pair}\")
     list(GET pair 0 name)
     list(GET pair 1 destination)
@@ -104,13 +108,17 @@ install(CODE "
       set(EXC_INSTALL_FULL_\${name} \"\${CMAKE_INSTALL_PREFIX}/\${destination}\")
     endif()
   endforeach()
-  foreach(unit excavator-fw.service excavator-can@.service)
+  foreach(unit excavator-fw.service excavator-can@.service excavator-agent.service
+               excavator-fw-current)
     configure_file(\"${EXC_DEPLOY_DIR}/\${unit}.in\" \"${EXC_DEPLOY_GENERATED}/units/\${unit}\" @ONLY)
   endforeach()
 " COMPONENT fw)
 install(FILES ${EXC_DEPLOY_GENERATED}/units/excavator-fw.service
               ${EXC_DEPLOY_GENERATED}/units/excavator-can@.service
+              ${EXC_DEPLOY_GENERATED}/units/excavator-agent.service
         DESTINATION ${EXC_INSTALL_UNITDIR} COMPONENT fw)
+install(PROGRAMS ${EXC_DEPLOY_GENERATED}/units/excavator-fw-current
+        DESTINATION ${CMAKE_INSTALL_LIBEXECDIR}/excavator COMPONENT fw)
 
 # Documentation and examples.
 set(EXC_INSTALL_DOCS README.md docs/deploy.md docs/protocol.md docs/safety.md docs/controller.md
@@ -155,6 +163,8 @@ if(EXC_MAN_PAGES)
   set(EXC_MAN_NAME_excavator-replay "play a candump -L log onto a CAN binding")
   set(EXC_MAN_NAME_excavator-monitor "live view of the excavator arm's CAN bus and telemetry")
   set(EXC_MAN_NAME_excavator-canopen "CANopen service of a node: SDO read and write, NMT, identity")
+  set(EXC_MAN_NAME_excavator-agent "program download agent of the ECU (CiA 302-3, signed images)")
+  set(EXC_MAN_NAME_excavator-image "ed25519 keys and signed firmware images for excavator-agent")
   set(EXC_MAN_DIR ${PROJECT_BINARY_DIR}/man)
   list(JOIN CMAKE_CROSSCOMPILING_EMULATOR " " EXC_EMULATOR_LINE)
   set(EXC_MAN_PAGES_BUILT "")
@@ -259,7 +269,7 @@ if(EXC_BUILD_TESTS)
       set(prefix /opt/excavator-relocated)
       set(prefix_argument --prefix ${prefix})
     endif()
-    foreach(name BINDIR INCLUDEDIR LIBDIR MANDIR DATAROOTDIR)
+    foreach(name BINDIR INCLUDEDIR LIBDIR MANDIR DATAROOTDIR LIBEXECDIR)
       exc_full_path(full_${name} ${CMAKE_INSTALL_${name}} ${prefix})
     endforeach()
     exc_full_path(full_CONFDIR ${EXC_INSTALL_CONFDIR} ${prefix})
@@ -269,7 +279,7 @@ if(EXC_BUILD_TESTS)
              COMMAND ${EXC_CHECK_INSTALL} ${prefix_argument}
                      --bindir ${full_BINDIR} --confdir ${full_CONFDIR} --unitdir ${full_UNITDIR}
                      --docdir ${full_DOCDIR} --includedir ${full_INCLUDEDIR}
-                     --libdir ${full_LIBDIR} --mandir ${full_MANDIR}
+                     --libdir ${full_LIBDIR} --mandir ${full_MANDIR} --libexecdir ${full_LIBEXECDIR}
                      --datarootdir ${full_DATAROOTDIR})
     # RESOURCE_LOCK: `cmake --install` writes install_manifest.txt into the build tree, which the
     # other installing tests share (sdk.downstream); one at a time. Both install tests failed

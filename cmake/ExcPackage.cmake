@@ -44,7 +44,8 @@ set(EXC_DEB_LIBS "libc6 (>= 2.34), libstdc++6 (>= 11), libgcc-s1")
 # checks.
 set(CPACK_DEBIAN_FW_PACKAGE_NAME excavator-fw)
 set(CPACK_DEBIAN_FW_PACKAGE_SECTION misc)
-set(CPACK_DEBIAN_FW_PACKAGE_DEPENDS "${EXC_DEB_LIBS}, iproute2, systemd, init-system-helpers (>= 1.54~)")
+set(CPACK_DEBIAN_FW_PACKAGE_DEPENDS
+    "${EXC_DEB_LIBS}, libsodium23 (>= 1.0.18), iproute2, systemd, init-system-helpers (>= 1.54~)")
 set(CPACK_DEBIAN_FW_PACKAGE_RECOMMENDS "can-utils")
 set(CPACK_DEBIAN_FW_PACKAGE_SUGGESTS "excavator-tools, rt-tests, linux-image-rt-${EXC_DEB_ARCH}")
 set(CPACK_COMPONENT_FW_DESCRIPTION
@@ -53,13 +54,14 @@ The controller of a hydraulic excavator arm (boom, stick, bucket): the robust
 adaptive law of N. T.-T. Vu (2019) at 1 kHz on a Linux ECU, talking to three
 absolute encoders and three proportional valves over SocketCAN, under a safety
 supervisor that keeps the valves at hold outside RUN. Configuration in
-/etc/excavator; systemd units excavator-fw.service and excavator-can@.service,
-neither enabled nor started by the package.")
+/etc/excavator; systemd units excavator-fw.service, excavator-can@.service and
+excavator-agent.service (program download over the bus, CiA 302-3, with ed25519
+signed images), none enabled nor started by the package.")
 
 # excavator-tools: the PC side of bench tests.
 set(CPACK_DEBIAN_TOOLS_PACKAGE_NAME excavator-tools)
 set(CPACK_DEBIAN_TOOLS_PACKAGE_SECTION misc)
-set(CPACK_DEBIAN_TOOLS_PACKAGE_DEPENDS "${EXC_DEB_LIBS}")
+set(CPACK_DEBIAN_TOOLS_PACKAGE_DEPENDS "${EXC_DEB_LIBS}, libsodium23 (>= 1.0.18)")
 set(CPACK_DEBIAN_TOOLS_PACKAGE_RECOMMENDS "python3-matplotlib")
 set(CPACK_DEBIAN_TOOLS_PACKAGE_SUGGESTS "excavator-fw, can-utils")
 set(CPACK_COMPONENT_TOOLS_DESCRIPTION
@@ -68,9 +70,10 @@ The PC side of bench tests of excavator-fw: excavator-plant (the software arm,
 three encoders and three valves on a CAN binding), excavator-sim (controller
 and arm in lockstep on simulated time), excavator-eds (CANopen EDS/DCF files),
 excavator-replay (plays a candump -L log onto a binding), excavator-monitor
-(frame rates, bus load and the controller's live telemetry in a terminal) and
+(frame rates, bus load and the controller's live telemetry in a terminal),
 excavator-canopen (CANopen service of any node: SDO reads and writes, NMT
-commands, the node's identity).")
+commands, the node's identity, program download) and excavator-image (keys and
+signed firmware images).")
 
 # excavator-dev: the SDK.
 set(CPACK_DEBIAN_DEV_PACKAGE_NAME excavator-dev)

@@ -91,3 +91,19 @@ if(NOT DEFINED CLI11_DIR AND EXISTS /usr/include/CLI/CLI.hpp
   endif()
   set(CLI11_DIR ${_exc_cli11_dir} CACHE PATH "CLI11 CMake package (header-only, cross)")
 endif()
+
+# libsodium (the program download's signatures, firmware/update) is the one compiled library the
+# target needs: Debian's multiarch package libsodium-dev:<arch> installs it beside the host's, in
+# /usr/lib/<triplet>, outside the target's root; its headers are the host's. Offer the build the
+# library file and a folder with the libsodium headers alone (never all of /usr/include).
+set(_exc_sodium_library /usr/lib/${EXC_CROSS_TRIPLET}/libsodium.so)
+if(NOT DEFINED SODIUM_LIBRARY AND EXISTS ${_exc_sodium_library} AND EXISTS /usr/include/sodium.h)
+  set(_exc_sodium_dir ${CMAKE_BINARY_DIR}/exc-cross-packages/sodium/include)
+  if(NOT EXISTS ${_exc_sodium_dir}/sodium.h)
+    file(MAKE_DIRECTORY ${_exc_sodium_dir})
+    file(CREATE_LINK /usr/include/sodium.h ${_exc_sodium_dir}/sodium.h SYMBOLIC)
+    file(CREATE_LINK /usr/include/sodium ${_exc_sodium_dir}/sodium SYMBOLIC)
+  endif()
+  set(SODIUM_LIBRARY ${_exc_sodium_library} CACHE FILEPATH "libsodium (multiarch, cross)")
+  set(SODIUM_INCLUDE_DIR ${_exc_sodium_dir} CACHE PATH "libsodium headers (cross)")
+endif()

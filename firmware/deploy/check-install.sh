@@ -15,13 +15,14 @@
 set -euo pipefail
 
 build='' prefix='' bindir='' confdir='' unitdir='' docdir='' emulator='' programs=''
-includedir='' libdir='' mandir='' datarootdir='' man_pages=OFF
+includedir='' libdir='' mandir='' datarootdir='' libexecdir='' man_pages=OFF
 while [ $# -gt 0 ]; do
   case "$1" in
     --build) build=$2; shift 2 ;;
     --prefix) prefix=$2; shift 2 ;;
     --includedir) includedir=$2; shift 2 ;;
     --libdir) libdir=$2; shift 2 ;;
+    --libexecdir) libexecdir=$2; shift 2 ;;
     --mandir) mandir=$2; shift 2 ;;
     --datarootdir) datarootdir=$2; shift 2 ;;
     --man-pages) man_pages=$2; shift 2 ;;
@@ -69,6 +70,8 @@ expect_file "$confdir/paper.toml"
 expect_file "$confdir/tuned.toml"
 expect_file "$unitdir/excavator-fw.service"
 expect_file "$unitdir/excavator-can@.service"
+expect_file "$unitdir/excavator-agent.service"
+expect_file "$libexecdir/excavator/excavator-fw-current" executable
 expect_file "$docdir/deploy.md"
 expect_file "$docdir/protocol.md"
 expect_file "$docdir/examples/80-can0.network"
@@ -96,6 +99,7 @@ fi
 while IFS= read -r path; do
   case "$path" in
     "$bindir"/*|"$confdir"/*|"$unitdir"/*|"$docdir"/*|"$includedir"/exc/*|"$libdir"/libexc_*.a) ;;
+    "$libexecdir"/excavator/excavator-fw-current) ;;
     "$libdir"/cmake/excavator-arm-controller/*|"$datarootdir"/doc/excavator-*/*) ;;
     "$mandir"/man1/excavator-*.1.gz) ;;
     *) fail "unexpected installed file $path" ;;
@@ -110,11 +114,20 @@ if [ -f "$unit" ]; then
               'CPUAffinity=1' 'Restart=on-failure' 'RestartSec=2s' \
               'BindsTo=sys-subsystem-net-devices-can0.device' \
               'Requires=excavator-can@can0.service' \
-              "ExecStart=$bindir/excavator-fw --run-on-signal --config $confdir/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
+              "ExecStart=$libexecdir/excavator/excavator-fw-current --run-on-signal --config $confdir/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
               'RestartPreventExitStatus=2 4'; do
     if grep -qxF -- "$line" "$unit"; then pass "excavator-fw.service: $line"; else fail "excavator-fw.service lacks '$line'"; fi
   done
-  if grep -q '@[A-Z_]*@' "$unit" "$can_unit"; then fail "unsubstituted @VARIABLE@ in a unit"; fi
+  agent_unit=$stage$unitdir/excavator-agent.service
+  current=$stage$libexecdir/excavator/excavator-fw-current
+  if grep -q '@[A-Z_]*@' "$unit" "$can_unit" "$agent_unit" "$current"; then
+    fail "unsubstituted @VARIABLE@ in a unit or excavator-fw-current"
+  fi
+  if grep -qxF "exec $bindir/excavator-fw \"\$@\"" "$current"; then
+    pass "excavator-fw-current falls back to $bindir/excavator-fw"
+  else
+    fail "excavator-fw-current does not fall back to $bindir/excavator-fw"
+  fi
 fi
 if [ -f "$can_unit" ]; then
   if grep -q -- 'link set %i type can bitrate 1000000 restart-ms 100$' "$can_unit"; then
@@ -128,18 +141,20 @@ fi
 # executable, so verify against the staged tree (--root) when this systemd supports it.
 if command -v systemd-analyze >/dev/null 2>&1 && [ -f "$unit" ]; then
   verify_dir=$(mktemp -d "${TMPDIR:-/tmp}/exc-verify.XXXXXX")
-  cp "$unit" "$can_unit" "$verify_dir/"
+  cp "$unit" "$can_unit" "$stage$unitdir/excavator-agent.service" "$verify_dir/"
   # ExecStart points into the staged tree for the check only.
-  sed -i "s|^ExecStart=$bindir/excavator-fw|ExecStart=$stage$bindir/excavator-fw|" "$verify_dir/excavator-fw.service"
+  sed -i "s|^ExecStart=$libexecdir/|ExecStart=$stage$libexecdir/|" "$verify_dir/excavator-fw.service"
+  sed -i "s|^ExecStart=$bindir/excavator-agent|ExecStart=$stage$bindir/excavator-agent|" "$verify_dir/excavator-agent.service"
   if [ $have_fw = 0 ]; then
-    sed -i "s|^ExecStart=.*|ExecStart=/bin/true|" "$verify_dir/excavator-fw.service"
+    sed -i "s|^ExecStart=.*|ExecStart=/bin/true|" "$verify_dir/excavator-fw.service" "$verify_dir/excavator-agent.service"
   fi
   ln -s excavator-can@.service "$verify_dir/excavator-can@can0.service"
   # verify exits 0 on directives it ignores (unknown keys, bad values), so its output counts too:
   # any line about our units fails; lines about the host's own units (a container) do not.
   rc=0
   out=$(SYSTEMD_UNIT_PATH="$verify_dir:" systemd-analyze verify --man=no \
-          "$verify_dir/excavator-fw.service" "$verify_dir/excavator-can@can0.service" 2>&1) || rc=$?
+          "$verify_dir/excavator-fw.service" "$verify_dir/excavator-can@can0.service" \
+          "$verify_dir/excavator-agent.service" 2>&1) || rc=$?
   ours=$(printf '%s\n' "$out" | grep -E 'excavator' || true)
   if [ -n "$ours" ]; then
     printf '%s\n' "$ours"
