@@ -21,8 +21,8 @@ and the tool on one bus:
      at once (/bin/false, signed) is downloaded, started, not READY in time and rolled back, and
      the previous firmware is READY again;
   6. with --full, first a new build of excavator-fw is flashed, started and READY. Not in ctest:
-     SDO over vcan0 in user-mode Linux moves about 3.5 kB/s (1.48 MB of the 1.85 MB stripped debug
-     build in 400 s), so that one flash takes ~9 min (docs/deploy.md section 11).
+     SDO over vcan0 in user-mode Linux moves about 10 kB/s (the 1.85 MB stripped debug build in
+     191 s), and that check does not pass yet (docs/deploy.md section 11).
 
 Usage: program_download_test.py --agent PATH --image-tool PATH --canopen PATH --fw PATH
        [--port-base N] [--uml-run PATH --plant PATH [--full]]
