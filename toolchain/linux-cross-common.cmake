@@ -25,7 +25,14 @@ endif()
 
 set(CMAKE_C_COMPILER ${EXC_CROSS_CC})
 set(CMAKE_CXX_COMPILER ${EXC_CROSS_CXX})
-set(CMAKE_CROSSCOMPILING_EMULATOR ${EXC_CROSS_QEMU} -L ${EXC_CROSS_SYSROOT})
+# LD_LIBRARY_PATH: the target's C library from the sysroot (/lib under -L), then the multiarch
+# folder for what the sysroot lacks (libsodium). Without it the loader takes libc.so.6 from the
+# host's ld.so.cache, which lists the multiarch libc6:<arch> that libsodium-dev:<arch> pulls in:
+# a C library of another build than the sysroot's loader, and threaded programs then hang under
+# qemu (measured: every test with a thread ran into its 120 s timeout).
+set(EXC_CROSS_LIBRARY_PATH "LD_LIBRARY_PATH=/lib:/usr/lib/${EXC_CROSS_TRIPLET}")
+set(CMAKE_CROSSCOMPILING_EMULATOR ${EXC_CROSS_QEMU} -L ${EXC_CROSS_SYSROOT} -E
+                                  ${EXC_CROSS_LIBRARY_PATH})
 
 # Same floating-point results as the x86-64 build: GCC contracts a*b+c into fused multiply-add on
 # ARM by default (-ffp-contract=fast), which changes the last bits of the control law's output and

@@ -106,7 +106,10 @@ def run_once(args):
     plant_cmd = [args.plant, "--bus", f"udp:{plant_port}:{fw_port}", "--case", "2",
                  "--telemetry", plant_json, "--no-rt", "--duration-s", str(args.duration_s + 20)]
     # No kernel receive timestamps under qemu-user: the UDP port then stamps on read (docs/bindings.md).
-    fw_cmd = [qemu, "-L", args.sysroot, args.fw]
+    # The sysroot's C library first (/lib under -L), not a multiarch libc6:arm64 from the host's
+    # ld.so.cache (toolchain/linux-cross-common.cmake says why).
+    fw_cmd = [qemu, "-L", args.sysroot, "-E", "LD_LIBRARY_PATH=/lib:/usr/lib/aarch64-linux-gnu",
+              args.fw]
     # Generous supervisor limits for missed and stale encoder samples and overruns: a
     # qemu-translated program on a shared 2-core machine stalls where an ECU does not. They come
     # from the configuration file (qemu-250hz.toml), which exercises --config in the cross build.

@@ -194,9 +194,12 @@ std::vector<std::uint8_t> payload_to_measure(std::string& what) {
   std::vector<std::uint8_t> payload;
   // NOLINTNEXTLINE(concurrency-mt-unsafe): read once, before the test starts any thread
   if (const char* path = std::getenv("EXC_FLASH_IMAGE"); path != nullptr && *path != '\0') {
-    std::ifstream in(path, std::ios::binary);
+    // (read(), not istreambuf_iterator: GCC 12 -O2 reports a null dereference inside it.)
+    std::ifstream in(path, std::ios::binary | std::ios::ate);
     what = path;
-    payload.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    payload.resize(in ? static_cast<std::size_t>(in.tellg()) : 0);
+    in.seekg(0);
+    in.read(reinterpret_cast<char*>(payload.data()), static_cast<std::streamsize>(payload.size()));
     ImageHeader header;
     if (decode_header(payload, header) == ImageError::None &&
         payload.size() == kHeaderBytes + header.payload_size + kSignatureBytes) {

@@ -50,8 +50,12 @@ std::vector<std::uint8_t> fake_elf(const std::string& marker) {
 }
 
 std::string read_all(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+  // (read(), not istreambuf_iterator: GCC 12 -O2 reports a null dereference inside it.)
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  std::string text(in ? static_cast<std::size_t>(in.tellg()) : 0, '\0');
+  in.seekg(0);
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
+  return text;
 }
 
 /// The controller's status record 2F00h (sub 1 state, sub 3 parameters writable).
