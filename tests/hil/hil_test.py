@@ -911,6 +911,22 @@ def check_boot_frames(frames):
               f"node 0x{node:02X}: Operational in its heartbeat after NMT Start")
 
 
+def uml_steps(text):
+    """A UML scenario's steps.log (each step's output, then "== NAME rc=N"): the functions
+    rc(NAME), the step's exit status (None when it did not run), and out(NAME), its output."""
+    steps = {}
+    output = []
+    for line in text.splitlines():
+        if line.startswith("== "):
+            name, status = line[3:].split(" rc=")
+            steps[name] = (int(status), "\n".join(output))
+            output = []
+        else:
+            output.append(line)
+    return (lambda name: steps.get(name, (None, ""))[0],
+            lambda name: steps.get(name, (None, ""))[1])
+
+
 def uml_network_arguments(workdir, rate):
     """The firmware's network keys for a boot at `rate` Hz under user-mode Linux, and the time the
     boot is allowed [s]: (arguments as one string, boot_allow_s). Writes the DCFs it names into

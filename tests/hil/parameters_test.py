@@ -312,17 +312,7 @@ exit 0
             with open(log, encoding="utf-8") as handle:
                 text = handle.read()
         print("\n".join("    " + l for l in text.splitlines()))
-        steps = {}
-        output = []
-        for line in text.splitlines():
-            if line.startswith("== "):
-                name, rc = line[3:].split(" rc=")
-                steps[name] = (int(rc), "\n".join(output))
-                output = []
-            else:
-                output.append(line)
-        rc = lambda name: steps.get(name, (None, ""))[0]  # noqa: E731
-        out = lambda name: steps.get(name, (None, ""))[1]  # noqa: E731
+        rc, out = hil_test.uml_steps(text)
         state_run = out("state_run").strip()
         if rc("write_run") == 0 and state_run != "3":
             # The arm left RUN (a fault under UML's stalls) before the write reached it: the

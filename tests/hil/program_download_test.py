@@ -304,17 +304,7 @@ exit 0
             with open(log, encoding="utf-8") as handle:
                 text = handle.read()
         print("\n".join("    " + l for l in text.splitlines() if not l.startswith("state ")))
-        steps = {}
-        output = []
-        for line in text.splitlines():
-            if line.startswith("== "):
-                name, rc = line[3:].split(" rc=")
-                steps[name] = (int(rc), "\n".join(output))
-                output = []
-            else:
-                output.append(line)
-        rc = lambda name: steps.get(name, (None, ""))[0]  # noqa: E731
-        out = lambda name: steps.get(name, (None, ""))[1]  # noqa: E731
+        rc, out = hil_test.uml_steps(text)
         check(result.returncode == 0, f"uml run exit status 0 ({result.returncode})")
         check(rc("ready") == 0, "the installed firmware, started by the agent, reported READY")
         if args.full:

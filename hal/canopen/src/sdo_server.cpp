@@ -78,6 +78,31 @@ void SdoServer::set_domain_sink(Multiplexer object, SdoDomainSink* sink) noexcep
   sink_ = sink;
 }
 
+bool SdoServer::set_download_limit() noexcept {
+  if (sink_ != nullptr && mux_ == sink_object_) {
+    limit_ = size_indicated_ ? size_ : kStreamLimitBytes;
+    return begin_stream();
+  }
+  const std::size_t fixed = fixed_size(entry_->type);
+  const std::size_t expected = fixed != 0 ? fixed : entry_->capacity;
+  if (size_indicated_) {
+    if (size_ > expected) {
+      abort(SdoAbort::LengthTooHigh);
+      return false;
+    }
+    if (!is_variable_length(entry_->type) && size_ < expected) {
+      abort(SdoAbort::LengthTooLow);
+      return false;
+    }
+  }
+  limit_ = size_indicated_ ? size_ : expected;
+  if (limit_ > kSdoServerBufferBytes) {
+    abort(SdoAbort::OutOfMemory);
+    return false;
+  }
+  return true;
+}
+
 void SdoServer::cancel_stream() noexcept {
   if (streaming_) {
     streaming_ = false;
@@ -320,30 +345,7 @@ void SdoServer::initiate_download(const CanFrame& frame) noexcept {
   }
   size_indicated_ = size_indicated;
   size_ = size_indicated ? get_u32(&frame.data[4]) : 0;
-  offset_ = 0;
-  toggle_ = 0;
-  if (to_sink) {
-    limit_ = size_indicated ? size_ : kStreamLimitBytes;
-    if (begin_stream()) {
-      state_ = State::DownloadSegment;
-      respond(header(0x60));
-    }
-    return;
-  }
-  const std::size_t expected = fixed != 0 ? fixed : entry_->capacity;
-  if (size_indicated) {
-    if (size_ > expected) {
-      abort(SdoAbort::LengthTooHigh);
-      return;
-    }
-    if (!is_variable_length(entry_->type) && size_ < expected) {
-      abort(SdoAbort::LengthTooLow);
-      return;
-    }
-  }
-  limit_ = size_indicated ? size_ : expected;
-  if (limit_ > kSdoServerBufferBytes) {
-    abort(SdoAbort::OutOfMemory);
+  if (!set_download_limit()) {
     return;
   }
   offset_ = 0;
@@ -477,29 +479,8 @@ void SdoServer::initiate_block_download(const CanFrame& frame) noexcept {
   }
   size_indicated_ = (command & 0x02U) != 0;
   size_ = size_indicated_ ? get_u32(&frame.data[4]) : 0;
-  if (sink_ != nullptr && mux_ == sink_object_) {
-    limit_ = size_indicated_ ? size_ : kStreamLimitBytes;
-    if (!begin_stream()) {
-      return;
-    }
-  } else {
-    const std::size_t fixed = fixed_size(entry_->type);
-    const std::size_t expected = fixed != 0 ? fixed : entry_->capacity;
-    if (size_indicated_) {
-      if (size_ > expected) {
-        abort(SdoAbort::LengthTooHigh);
-        return;
-      }
-      if (!is_variable_length(entry_->type) && size_ < expected) {
-        abort(SdoAbort::LengthTooLow);
-        return;
-      }
-    }
-    limit_ = size_indicated_ ? size_ : expected;
-    if (limit_ > kSdoServerBufferBytes) {
-      abort(SdoAbort::OutOfMemory);
-      return;
-    }
+  if (!set_download_limit()) {
+    return;
   }
   crc_ = (command & 0x04U) != 0 && config_.block_crc;
   offset_ = 0;

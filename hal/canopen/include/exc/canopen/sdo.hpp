@@ -167,6 +167,10 @@ class SdoServer {
   [[nodiscard]] std::uint8_t next_block_size() const noexcept;
   /// Write the transfer's `size` bytes; on success respond `response`. Deferred: wait.
   void finish_write(std::size_t size, const std::array<std::uint8_t, 8>& response) noexcept;
+  /// A segmented or block download's limit_ from size_indicated_, size_ and the entry: a
+  /// streamed object (its sink begun) takes any size, a buffered one its type's size or its
+  /// capacity, within the buffer. False after aborting.
+  [[nodiscard]] bool set_download_limit() noexcept;
   /// Streaming: begin the sink's transfer (size_, size_indicated_); false when it refused.
   [[nodiscard]] bool begin_stream() noexcept;
   /// Streaming: hand `bytes` to the sink (and the running CRC); false when it refused.
