@@ -114,7 +114,8 @@ if [ -f "$unit" ]; then
               'CPUAffinity=1' 'Restart=on-failure' 'RestartSec=2s' \
               'BindsTo=sys-subsystem-net-devices-can0.device' \
               'Requires=excavator-can@can0.service' \
-              "ExecStart=$libexecdir/excavator/excavator-fw-current --run-on-signal --config $confdir/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
+              "ExecStartPre=/bin/cp -n $confdir/excavator-fw.toml /var/lib/excavator-fw/excavator-fw.toml" \
+              "ExecStart=$libexecdir/excavator/excavator-fw-current --run-on-signal --config /var/lib/excavator-fw/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
               'RestartPreventExitStatus=2 4'; do
     if grep -qxF -- "$line" "$unit"; then pass "excavator-fw.service: $line"; else fail "excavator-fw.service lacks '$line'"; fi
   done
