@@ -31,10 +31,16 @@ constexpr FaultMask kControl =
 constexpr FaultMask kInFault =
     kNodes | fault_bit(Fault::NonFiniteState) | fault_bit(Fault::JointLimit);
 
+// In BOOT an EMCY event is not yet a fault: a device may still report what happened before this
+// controller started (its heartbeat consumer's 8130h when the previous controller stopped, on a
+// restart or a program download), and clears it (0000h) once it hears this controller. An error
+// still present when the boot ends is the Emergency fault (devices_up(), evaluate()).
+constexpr FaultMask kBootMonitors = kAlways & ~fault_bit(Fault::Emergency);
+
 constexpr FaultMask monitors(SupervisorState state) noexcept {
   switch (state) {
     case SupervisorState::Boot:
-      return kAlways;
+      return kBootMonitors;
     case SupervisorState::PreOperational:
       return kNodes;
     case SupervisorState::Ready:
@@ -239,6 +245,16 @@ void Supervisor::update_saturation(const SupervisorInputs& inputs) noexcept {
   }
 }
 
+bool Supervisor::devices_up(const SupervisorInputs& inputs) const noexcept {
+  bool all_seen = inputs.boot.complete;
+  for (const NodeInputs& node : inputs.nodes) {
+    all_seen = all_seen && node.heartbeat_seen &&
+               node.heartbeat_age_ns <= static_cast<std::int64_t>(config_.heartbeat_lost_periods) *
+                                            config_.heartbeat_period_ns;
+  }
+  return all_seen;
+}
+
 FaultMask Supervisor::evaluate(const SupervisorInputs& inputs, FaultRecord& first) noexcept {
   const FaultMask enabled = monitors(state_);
   const std::int64_t t = inputs.time_ns;
@@ -279,6 +295,13 @@ FaultMask Supervisor::evaluate(const SupervisorInputs& inputs, FaultRecord& firs
     for (std::size_t node = 0; node < kSupervisedNodeCount; ++node) {
       if (emergency_active_[node]) {
         note(mask, first, Fault::Emergency, t, Subject::Node, node, emergency_code_[node]);
+      }
+    }
+  } else if (state_ == SupervisorState::Boot && devices_up(inputs)) {
+    // The end of BOOT: an error the node still reports is a fault; one it has cleared is not.
+    for (std::size_t node = 0; node < kSupervisedNodeCount; ++node) {
+      if (inputs.nodes[node].emergency_present) {
+        note(mask, first, Fault::Emergency, t, Subject::Node, node, inputs.nodes[node].emergency_code);
       }
     }
   }
@@ -411,14 +434,7 @@ SupervisorOutput Supervisor::update(const SupervisorInputs& inputs) noexcept {
     } else {
       switch (state_) {
         case SupervisorState::Boot: {
-          bool all_seen = inputs.boot.complete;
-          for (const NodeInputs& node : inputs.nodes) {
-            all_seen =
-                all_seen && node.heartbeat_seen &&
-                node.heartbeat_age_ns <= static_cast<std::int64_t>(config_.heartbeat_lost_periods) *
-                                             config_.heartbeat_period_ns;
-          }
-          if (all_seen) {
+          if (devices_up(inputs)) {
             state_ = SupervisorState::PreOperational;
             valid_cycles_ = 0;
             out.nmt_start_request = true;

@@ -341,6 +341,46 @@ TEST_F(SupervisorTest, EmergencyFaultsInTheSameCycle) {
   EXPECT_EQ(supervisor.first_fault().detail, 0x2310u);
 }
 
+// A restart (systemctl restart, a program download): the valves report 8130h, the previous
+// controller's heartbeat lost, while this one boots, and clear it (0000h) once they hear it.
+// That is history, not a fault; BOOT ends normally.
+TEST_F(SupervisorTest, AnEmergencyFromBeforeTheBootThatTheNodeClearsIsNotAFault) {
+  SupervisorInputs booting = healthy();
+  booting.boot.complete = false;
+  booting.nodes[3].emergency_errors = 1;
+  booting.nodes[3].emergency_code = 0x8130;
+  booting.nodes[3].emergency_present = true;
+  SupervisorOutput out = step(booting);
+  EXPECT_EQ(out.state, SupervisorState::Boot);
+  EXPECT_EQ(out.latched_faults, 0U);
+  booting.nodes[3].emergency_errors = 0;
+  booting.nodes[3].emergency_present = false;  // its error reset
+  EXPECT_EQ(step(booting).state, SupervisorState::Boot);
+  SupervisorInputs done = healthy();
+  done.nodes[3].emergency_code = 0x8130;
+  EXPECT_EQ(step(done).state, SupervisorState::PreOperational);
+  EXPECT_EQ(last.latched_faults, 0U);
+}
+
+// The same error still present when the boot is complete and every heartbeat is in: Emergency.
+TEST_F(SupervisorTest, AnEmergencyStillPresentWhenTheBootEndsIsAFault) {
+  SupervisorInputs booting = healthy();
+  booting.boot.complete = false;
+  booting.nodes[4].emergency_errors = 1;
+  booting.nodes[4].emergency_code = 0x8130;
+  booting.nodes[4].emergency_present = true;
+  EXPECT_EQ(step(booting).state, SupervisorState::Boot);
+  SupervisorInputs done = healthy();
+  done.nodes[4].emergency_code = 0x8130;
+  done.nodes[4].emergency_present = true;  // never cleared
+  const SupervisorOutput out = step(done);
+  EXPECT_EQ(out.state, SupervisorState::Fault);
+  EXPECT_TRUE(has_fault(out.latched_faults, Fault::Emergency));
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::Emergency);
+  EXPECT_EQ(supervisor.first_fault().index, 4U);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x8130U);
+}
+
 TEST_F(SupervisorTest, EmergencyErrorResetIsNotAFault) {
   to_run();
   SupervisorInputs in = healthy();

@@ -292,6 +292,8 @@ class Supervisor {
 
  private:
   FaultMask evaluate(const SupervisorInputs& inputs, FaultRecord& first) noexcept;
+  /// The boot is complete and every device's heartbeat is current: BOOT may end.
+  [[nodiscard]] bool devices_up(const SupervisorInputs& inputs) const noexcept;
   void update_emergencies(const SupervisorInputs& inputs) noexcept;
   void update_saturation(const SupervisorInputs& inputs) noexcept;
   /// ValveStateDetail bits for one valve given the mode commanded last cycle; 0 when healthy.
