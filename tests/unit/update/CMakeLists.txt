@@ -6,3 +6,12 @@ exc_add_gtest(NAME update_unit_tests
   SOURCES update_image_test.cpp program_agent_test.cpp flash_time_test.cpp
   LIBS exc_fw_update exc::hal_bindings exc::test_support
   LABELS unit)
+
+# The runners with real processes (a stand-in systemctl, a script as the firmware). Not in the
+# cross build: under qemu-user the sysroot's /bin/sh would be the one spawned.
+if(NOT CMAKE_CROSSCOMPILING)
+  exc_add_gtest(NAME firmware_runner_tests
+    SOURCES firmware_runner_test.cpp
+    LIBS exc_fw_update
+    LABELS unit)
+endif()
