@@ -17,12 +17,12 @@ that the agent never sees it READY:
      back after --ready-timeout-s, and the previous slot runs again.
 User-mode Linux (label uml), over vcan0: the plant, the agent with the firmware as its child,
 and the tool on one bus:
-  5. the installed firmware, started by the agent, is READY (its own 2F00h); a build that fails
-     at once (/bin/false, signed) is downloaded, started, not READY in time and rolled back, and
-     the previous firmware is READY again;
-  6. with --full, first a new build of excavator-fw is flashed, started and READY. Not in ctest:
-     SDO over vcan0 in user-mode Linux moves about 10 kB/s (the 1.85 MB stripped debug build in
-     191 s), and that check does not pass yet (docs/deploy.md section 11).
+  5. the installed firmware, started by the agent, is READY (its own 2F00h); with --full (what
+     ctest runs) a new build of excavator-fw (stripped as the package ships it, ~1.2 MB) is
+     flashed while that firmware runs, started and READY (about 2 min at ~10 kB/s, SDO over
+     vcan0 in user-mode Linux); then a build that fails at once (/bin/false, signed) is
+     downloaded, started, not READY in time and rolled back, and the previous firmware is READY
+     again. Without --full the new build is left out (about 1.5 min instead of 4-5).
 
 Usage: program_download_test.py --agent PATH --image-tool PATH --canopen PATH --fw PATH
        [--port-base N] [--uml-run PATH --plant PATH [--full]]
@@ -64,11 +64,11 @@ def sign(args, workdir, executable, image, version, software_id, key="vendor"):
 
 
 def stripped_firmware(args, workdir):
-    """excavator-fw without its debug sections (a debug build is ~30 MB, the ECU's ~2 MB)."""
+    """excavator-fw stripped as the package ships it (a debug build is ~30 MB, this ~1.2 MB)."""
     out = os.path.join(workdir, "excavator-fw")
     objcopy = shutil.which("objcopy")
     if objcopy:
-        subprocess.run([objcopy, "--strip-debug", args.fw, out], check=True)
+        subprocess.run([objcopy, "--strip-all", args.fw, out], check=True)
     else:
         shutil.copy(args.fw, out)
     return out
@@ -264,7 +264,7 @@ def scenario_uml(args):
                    f"--encoder-missing-max {hil_test.ENCODER_MISSING_MAX} "
                    f"--encoder-stale-max {hil_test.ENCODER_STALE_MAX} --overrun-storm-max 1000 "
                    f"--network.valve_command_timeout_ms 2000 --run-on-signal --config {config} "
-                   f"--duration-s 400")
+                   f"--duration-s {1500 if args.full else 400}")
         tool = f"{args.canopen} --bus socketcan:vcan0 --timeout-ms 3000"
         log = os.path.join(workdir, "steps.log")
         slots = os.path.join(workdir, "slots")
@@ -277,7 +277,7 @@ step() {{ name=$1; shift; "$@" >> {log} 2>&1; echo "== $name rc=$?" >> {log}; }}
 state() {{ {tool} sdo read 1 0x2F00 1 --type u8 2>/dev/null | sed -n 's/.* = \\([0-9]*\\) (.*/\\1/p'; }}
 wait_state() {{ i=0; while [ $i -lt 90 ]; do s=$(state); echo "state $s" >> {log};
   [ "$s" = "$1" ] && return 0; sleep 1; i=$((i+1)); done; return 1; }}
-{args.plant} --no-rt --bus socketcan:vcan0 --case 2 --duration-s 500 --idle-wake-ms 20 \
+{args.plant} --no-rt --bus socketcan:vcan0 --case 2 --duration-s {2000 if args.full else 500} --idle-wake-ms 20 \
   > {workdir}/plant.err 2>&1 & plant=$!
 sleep 0.3
 {args.agent} --bus socketcan:vcan0 --slots {slots} --key {workdir}/vendor.pub --initial {fw} \
@@ -304,6 +304,11 @@ exit 0
             with open(log, encoding="utf-8") as handle:
                 text = handle.read()
         print("\n".join("    " + l for l in text.splitlines() if not l.startswith("state ")))
+        if args.keep:
+            os.makedirs(args.keep, exist_ok=True)
+            for name in ("agent.err", "plant.err", "steps.log"):
+                if os.path.exists(os.path.join(workdir, name)):
+                    shutil.copy(os.path.join(workdir, name), args.keep)
         rc, out = hil_test.uml_steps(text)
         check(result.returncode == 0, f"uml run exit status 0 ({result.returncode})")
         check(rc("ready") == 0, "the installed firmware, started by the agent, reported READY")
@@ -329,7 +334,9 @@ def main():
     parser.add_argument("--uml-run")
     parser.add_argument("--plant")
     parser.add_argument("--full", action="store_true",
-                        help="uml: flash a new build of excavator-fw first (~9 min)")
+                        help="uml: flash a new build of excavator-fw first (~3 min more)")
+    parser.add_argument("--keep", metavar="DIR",
+                        help="uml: copy the agent's, the plant's and the steps' logs into DIR")
     args = parser.parse_args()
     if args.uml_run:
         scenario_uml(args)

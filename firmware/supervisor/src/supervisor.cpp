@@ -32,10 +32,22 @@ constexpr FaultMask kInFault =
     kNodes | fault_bit(Fault::NonFiniteState) | fault_bit(Fault::JointLimit);
 
 // In BOOT an EMCY event is not yet a fault: a device may still report what happened before this
-// controller started (its heartbeat consumer's 8130h when the previous controller stopped, on a
-// restart or a program download), and clears it (0000h) once it hears this controller. An error
-// still present when the boot ends is the Emergency fault (devices_up(), evaluate()).
+// controller started. An error still present when the boot ends is the Emergency fault
+// (devices_up(), evaluate()), except the two that report the controller's own absence, which the
+// devices clear once this controller runs (see controller_absence()).
 constexpr FaultMask kBootMonitors = kAlways & ~fault_bit(Fault::Emergency);
+
+// The EMCY codes with which a device reports that no controller is there: 8130h, its heartbeat
+// consumer lost the controller's heartbeat (cleared when it hears one again), and 8250h, its
+// RPDO's deadline passed with no demand (cleared by the next demand). After a restart of the
+// firmware (systemctl restart, a program download) every valve reports both for the previous
+// controller; this one clears them with its first heartbeat and its first demands, which begin
+// once the boot is complete. So they are tolerated in BOOT and for the first
+// heartbeat_lost_periods x heartbeat_period_ns of PRE_OPERATIONAL, and READY waits until no
+// node reports an error.
+constexpr bool controller_absence(std::uint16_t code) noexcept {
+  return code == 0x8130 || code == 0x8250;
+}
 
 constexpr FaultMask monitors(SupervisorState state) noexcept {
   switch (state) {
@@ -245,6 +257,19 @@ void Supervisor::update_saturation(const SupervisorInputs& inputs) noexcept {
   }
 }
 
+std::int64_t Supervisor::absence_grace_ns() const noexcept {
+  return static_cast<std::int64_t>(config_.heartbeat_lost_periods) * config_.heartbeat_period_ns;
+}
+
+bool Supervisor::any_emergency_present(const SupervisorInputs& inputs) noexcept {
+  for (const NodeInputs& node : inputs.nodes) {
+    if (node.emergency_present) {
+      return true;
+    }
+  }
+  return false;
+}
+
 bool Supervisor::devices_up(const SupervisorInputs& inputs) const noexcept {
   bool all_seen = inputs.boot.complete;
   for (const NodeInputs& node : inputs.nodes) {
@@ -292,16 +317,19 @@ FaultMask Supervisor::evaluate(const SupervisorInputs& inputs, FaultRecord& firs
     }
   }
   if (has_fault(enabled, Fault::Emergency)) {
+    const bool settling = state_ == SupervisorState::PreOperational &&
+                          t - pre_operational_since_ns_ <= absence_grace_ns();
     for (std::size_t node = 0; node < kSupervisedNodeCount; ++node) {
-      if (emergency_active_[node]) {
+      if (emergency_active_[node] && !(settling && controller_absence(emergency_code_[node]))) {
         note(mask, first, Fault::Emergency, t, Subject::Node, node, emergency_code_[node]);
       }
     }
   } else if (state_ == SupervisorState::Boot && devices_up(inputs)) {
-    // The end of BOOT: an error the node still reports is a fault; one it has cleared is not.
+    // The end of BOOT: an error the node still reports is a fault, one it has cleared is not.
     for (std::size_t node = 0; node < kSupervisedNodeCount; ++node) {
-      if (inputs.nodes[node].emergency_present) {
-        note(mask, first, Fault::Emergency, t, Subject::Node, node, inputs.nodes[node].emergency_code);
+      const NodeInputs& in = inputs.nodes[node];
+      if (in.emergency_present && !controller_absence(in.emergency_code)) {
+        note(mask, first, Fault::Emergency, t, Subject::Node, node, in.emergency_code);
       }
     }
   }
@@ -436,6 +464,7 @@ SupervisorOutput Supervisor::update(const SupervisorInputs& inputs) noexcept {
         case SupervisorState::Boot: {
           if (devices_up(inputs)) {
             state_ = SupervisorState::PreOperational;
+            pre_operational_since_ns_ = inputs.time_ns;
             valid_cycles_ = 0;
             out.nmt_start_request = true;
           }
@@ -458,12 +487,12 @@ SupervisorOutput Supervisor::update(const SupervisorInputs& inputs) noexcept {
           }
           valid_cycles_ = all_valid ? valid_cycles_ + 1 : 0;
           if (valid_cycles_ >= config_.data_valid_cycles) {
-            if (nodes_operational(inputs)) {
+            if (nodes_operational(inputs) && !any_emergency_present(inputs)) {
               state_ = SupervisorState::Ready;
             } else {
               out.reason =
-                  "pre-operational: waiting for every node to report Operational and every "
-                  "valve Hold";
+                  "pre-operational: waiting for every node to report Operational and no "
+                  "error, and every valve Hold";
             }
           }
           break;

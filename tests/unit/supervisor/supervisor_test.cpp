@@ -341,44 +341,89 @@ TEST_F(SupervisorTest, EmergencyFaultsInTheSameCycle) {
   EXPECT_EQ(supervisor.first_fault().detail, 0x2310u);
 }
 
-// A restart (systemctl restart, a program download): the valves report 8130h, the previous
-// controller's heartbeat lost, while this one boots, and clear it (0000h) once they hear it.
-// That is history, not a fault; BOOT ends normally.
-TEST_F(SupervisorTest, AnEmergencyFromBeforeTheBootThatTheNodeClearsIsNotAFault) {
+// A restart (systemctl restart, a program download): the valves report 8130h (the previous
+// controller's heartbeat lost) and 8250h (its demands stopped) while this one boots, and clear
+// them once they hear its heartbeat and its first demands, which begin after the boot. That is
+// history, not a fault: BOOT and PRE_OPERATIONAL go on, READY waits for the error resets.
+TEST_F(SupervisorTest, ReportsOfThePreviousControllersAbsenceAreNotFaults) {
   SupervisorInputs booting = healthy();
   booting.boot.complete = false;
   booting.nodes[3].emergency_errors = 1;
   booting.nodes[3].emergency_code = 0x8130;
   booting.nodes[3].emergency_present = true;
-  SupervisorOutput out = step(booting);
-  EXPECT_EQ(out.state, SupervisorState::Boot);
-  EXPECT_EQ(out.latched_faults, 0U);
-  booting.nodes[3].emergency_errors = 0;
-  booting.nodes[3].emergency_present = false;  // its error reset
+  booting.nodes[4].emergency_errors = 1;
+  booting.nodes[4].emergency_code = 0x8250;
+  booting.nodes[4].emergency_present = true;
   EXPECT_EQ(step(booting).state, SupervisorState::Boot);
-  SupervisorInputs done = healthy();
-  done.nodes[3].emergency_code = 0x8130;
+  booting.nodes[3].emergency_errors = 0;
+  booting.nodes[3].emergency_present = false;  // it heard this controller's heartbeat
+  booting.nodes[4].emergency_errors = 0;
+  EXPECT_EQ(step(booting).state, SupervisorState::Boot);
+  SupervisorInputs done = healthy();  // the boot is complete; valve 4 still waits for a demand
+  done.nodes[4].emergency_code = 0x8250;
+  done.nodes[4].emergency_present = true;
   EXPECT_EQ(step(done).state, SupervisorState::PreOperational);
+  for (std::uint32_t i = 0; i < 2 * supervisor.config().data_valid_cycles; ++i) {
+    EXPECT_EQ(step(done).state, SupervisorState::PreOperational) << "READY waits: " << i;
+  }
+  done.nodes[4].emergency_present = false;  // the first demands arrived
+  step(done);
+  EXPECT_EQ(last.state, SupervisorState::Ready);
   EXPECT_EQ(last.latched_faults, 0U);
 }
 
-// The same error still present when the boot is complete and every heartbeat is in: Emergency.
-TEST_F(SupervisorTest, AnEmergencyStillPresentWhenTheBootEndsIsAFault) {
+// Such a report that is not cleared within heartbeat_lost_periods x heartbeat_period_ns of
+// PRE_OPERATIONAL (the valve does not take this controller's demands) is the Emergency fault.
+TEST_F(SupervisorTest, AnAbsenceReportThatStaysIsAFaultAfterTheGrace) {
+  SupervisorInputs done = healthy();
+  done.nodes[5].emergency_errors = 1;
+  done.nodes[5].emergency_code = 0x8250;
+  done.nodes[5].emergency_present = true;
+  ASSERT_EQ(step(done).state, SupervisorState::PreOperational);
+  done.nodes[5].emergency_errors = 0;
+  const std::int64_t grace_ns =
+      static_cast<std::int64_t>(supervisor.config().heartbeat_lost_periods) *
+      supervisor.config().heartbeat_period_ns;
+  std::int64_t cycles = 0;
+  while (step(done).state == SupervisorState::PreOperational && cycles < 10'000) {
+    ++cycles;
+  }
+  EXPECT_EQ(last.state, SupervisorState::Fault);
+  EXPECT_EQ(supervisor.first_fault().fault, Fault::Emergency);
+  EXPECT_EQ(supervisor.first_fault().index, 5U);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x8250U);
+  EXPECT_NEAR(static_cast<double>(cycles) * kCycleNs, static_cast<double>(grace_ns),
+              2.0 * kCycleNs);
+}
+
+// Any other error still present when the boot is complete and every heartbeat is in: Emergency
+// at once.
+TEST_F(SupervisorTest, AnotherErrorStillPresentWhenTheBootEndsIsAFault) {
   SupervisorInputs booting = healthy();
   booting.boot.complete = false;
   booting.nodes[4].emergency_errors = 1;
-  booting.nodes[4].emergency_code = 0x8130;
+  booting.nodes[4].emergency_code = 0x2310;
   booting.nodes[4].emergency_present = true;
   EXPECT_EQ(step(booting).state, SupervisorState::Boot);
   SupervisorInputs done = healthy();
-  done.nodes[4].emergency_code = 0x8130;
+  done.nodes[4].emergency_code = 0x2310;
   done.nodes[4].emergency_present = true;  // never cleared
   const SupervisorOutput out = step(done);
   EXPECT_EQ(out.state, SupervisorState::Fault);
   EXPECT_TRUE(has_fault(out.latched_faults, Fault::Emergency));
-  EXPECT_EQ(supervisor.first_fault().fault, Fault::Emergency);
   EXPECT_EQ(supervisor.first_fault().index, 4U);
-  EXPECT_EQ(supervisor.first_fault().detail, 0x8130U);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x2310U);
+}
+
+// In PRE_OPERATIONAL any other EMCY faults at once, as in READY and RUN.
+TEST_F(SupervisorTest, AnotherEmergencyInPreOperationalFaultsAtOnce) {
+  to_pre_operational();
+  SupervisorInputs in = healthy();
+  in.nodes[1].emergency_errors = 1;
+  in.nodes[1].emergency_code = 0x7300;
+  in.nodes[1].emergency_present = true;
+  EXPECT_EQ(step(in).state, SupervisorState::Fault);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x7300U);
 }
 
 TEST_F(SupervisorTest, EmergencyErrorResetIsNotAFault) {

@@ -294,6 +294,9 @@ class Supervisor {
   FaultMask evaluate(const SupervisorInputs& inputs, FaultRecord& first) noexcept;
   /// The boot is complete and every device's heartbeat is current: BOOT may end.
   [[nodiscard]] bool devices_up(const SupervisorInputs& inputs) const noexcept;
+  /// How long PRE_OPERATIONAL tolerates a device's report of the controller's absence [ns].
+  [[nodiscard]] std::int64_t absence_grace_ns() const noexcept;
+  [[nodiscard]] static bool any_emergency_present(const SupervisorInputs& inputs) noexcept;
   void update_emergencies(const SupervisorInputs& inputs) noexcept;
   void update_saturation(const SupervisorInputs& inputs) noexcept;
   /// ValveStateDetail bits for one valve given the mode commanded last cycle; 0 when healthy.
@@ -308,6 +311,7 @@ class Supervisor {
   std::array<std::uint16_t, kSupervisedNodeCount> emergency_code_{};
   std::array<std::uint32_t, exc::hal::kJointCount> saturated_cycles_{};
   std::uint32_t valid_cycles_ = 0;
+  std::int64_t pre_operational_since_ns_ = 0;         ///< when BOOT last ended [ns]
   CommandMode previous_command_ = CommandMode::Hold;  // what the valves were told last cycle
   std::uint32_t cycles_since_command_change_ = 0;
   bool previous_run_request_ = false;
