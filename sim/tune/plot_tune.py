@@ -41,12 +41,15 @@ def main():
     laws = results["laws"]
     held_out = results["held_out"]
 
-    # Worst case over the held-out scenarios.
+    # Worst case over the held-out scenarios every law completed, on the torque plant (as
+    # results.md's table: the hydraulic scenario is reported on its own).
+    compared = [s for s in held_out if s != "hydraulic"
+                and all(law["scenarios"][s]["completed"] for law in laws)]
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for j, axis in enumerate(axes):
         names, values = [], []
         for law in laws:
-            worst = max(law["scenarios"][s]["max_abs_error_rad"][j] for s in held_out)
+            worst = max(law["scenarios"][s]["max_abs_error_rad"][j] for s in compared)
             names.append(law["name"])
             values.append(1e3 * worst)
         axis.bar(range(len(names)), values)

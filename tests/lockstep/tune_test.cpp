@@ -11,6 +11,7 @@
 
 #include <gtest/gtest.h>
 
+#include "exc/sim/hydraulic_loop.hpp"
 #include "exc/sim/tune.hpp"
 
 namespace {
@@ -143,3 +144,38 @@ TEST(TuneTest, OneOrTwoJobsGiveTheSameBytes) {
 }
 
 }  // namespace
+
+// The held-out "hydraulic" scenario runs the candidate on the hydraulic plant (HydraulicLoop):
+// the same errors as that loop run directly with the same law, and the demand metrics the
+// constraints use (peak, chatter, clipped cycles) filled from it, not left at zero.
+TEST(TuneTest, HydraulicScenarioRunsTheLawOnTheHydraulicPlant) {
+  const auto* law = exc::sim::tune::find_law("pd");
+  const auto* scenario = exc::sim::tune::find_scenario("hydraulic");
+  ASSERT_NE(law, nullptr);
+  ASSERT_NE(scenario, nullptr);
+  ASSERT_TRUE(scenario->hydraulic);
+  const exc::sim::tune::Constraints constraints;
+  const auto summary =
+      exc::sim::tune::run_scenario(*law, law->start, 1.0, *scenario, 2, constraints);
+  exc::sim::HydraulicLoopOptions options;
+  options.case_number = 2;
+  options.controller = "pd";
+  options.law_factory = [law](const exc::sim::ArmParameters&) {
+    return law->build(law->start, 1.0);
+  };
+  exc::sim::HydraulicLoop loop(options);
+  const exc::sim::HydraulicLoopResult direct = loop.run();
+  ASSERT_TRUE(direct.completed);
+  EXPECT_TRUE(summary.completed);
+  for (std::size_t j = 0; j < 3; ++j) {
+    EXPECT_EQ(summary.max_abs_error_rad[j], direct.metrics.max_abs_error_rad[j]) << j;
+    EXPECT_GT(summary.chatter_fraction[j], 0.0) << j;
+    EXPECT_GT(summary.peak_torque_fraction[j], 0.0) << j;
+    EXPECT_LE(summary.peak_torque_fraction[j], 1.0 + 1e-12) << j;
+  }
+  EXPECT_EQ(summary.tip_rms_error_m, direct.metrics.tip_rms_error_m);
+  // The start gains, made for a torque source, do not carry over (docs/hydraulics.md, section
+  // 10): the bucket's demand clips, so the run breaks the constraints.
+  EXPECT_GT(summary.clipped_cycles[2], 0U);
+  EXPECT_GT(summary.violation, 0.0);
+}

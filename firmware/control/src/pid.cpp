@@ -9,9 +9,9 @@ PidConfig PidConfig::tuned() noexcept {
   // excavator-tune --config sim/tune/campaigns/full.toml (seed 1, 160 candidates), its
   // task-pid.json to 6 significant digits (docs/results.md, "Fair comparison", "Shipped gains").
   PidConfig config;
-  config.gain_K = Vec3(912579.0, 63318.1, 68672.3);
-  config.upsilon_1_s = Vec3(110.274, 957.01, 432.963);
-  config.integral_1_s2 = Vec3(499.13, 1754.08, 256.619);
+  config.gain_K = Vec3(608464.0, 45520.3, 60386.1);
+  config.upsilon_1_s = Vec3(122.238, 1780.58, 464.747);
+  config.integral_1_s2 = Vec3(475.343, 1127.35, 405.727);
   return config;
 }
 

@@ -282,9 +282,17 @@ bool HydraulicLoop::step() noexcept {
     if (in_window) {
       m.max_abs_error_rad[j] = std::max(m.max_abs_error_rad[j], std::abs(error(i)));
       sum_sq_error_[j] += error(i) * error(i);
+      m.window_peak_demand_Nm[j] = std::max(m.window_peak_demand_Nm[j], std::abs(law.torque_Nm(i)));
+      m.window_clipped_cycles[j] += law.saturated[j] ? 1U : 0U;
+      if (m.samples > 0) {
+        const double change = law.torque_Nm(i) - previous_demand_Nm_(i);
+        sum_sq_demand_step_[j] += change * change;
+      }
     }
   }
   if (in_window) {
+    demand_steps_ += m.samples > 0 ? 1U : 0U;
+    previous_demand_Nm_ = law.torque_Nm;
     // The flow the reference motion needs (meter-in side), against the pump's limit.
     const exc::machine::Linkage& linkage = actuation_.linkage();
     double flow = 0.0;
@@ -339,6 +347,9 @@ HydraulicLoopResult HydraulicLoop::run() {
       m.force_rms_demand_N[j] = std::sqrt(sum_sq_force_demand_[j] / n);
       m.spool_saturated_fraction[j] = static_cast<double>(spool_saturated_[j]) / n;
       m.force_limited_fraction[j] = static_cast<double>(force_limited_[j]) / n;
+      m.chatter_rms_Nm[j] =
+          demand_steps_ > 0 ? std::sqrt(sum_sq_demand_step_[j] / static_cast<double>(demand_steps_))
+                            : 0.0;
     }
     m.tip_rms_error_m = std::sqrt(sum_sq_tip_ / n);
     m.pump_limited_fraction = static_cast<double>(pump_limited_) / n;

@@ -21,6 +21,7 @@
 #include "exc/fw/robust_adaptive.hpp"
 #include "exc/fw/slotine_li.hpp"
 #include "exc/sim/arm_model.hpp"
+#include "exc/sim/hydraulic_loop.hpp"
 #include "exc/sim/lockstep.hpp"
 
 namespace exc::sim::tune {
@@ -193,6 +194,11 @@ std::vector<Scenario> build_scenarios() {
   }
   add("encoder-noise", "rated payload, encoder noise sigma 1e-4 rad (4 counts of 2^18)",
       rated_with_payload(1.0), 1.0, 1.0e-4);
+  add("hydraulic",
+      "rated payload on the hydraulic plant (valves, cylinders, oil; no bus), the actuation "
+      "layer's nominal force loop, pressure noise 50 kPa",
+      rated_with_payload(1.0));
+  list.back().hydraulic = true;
   return list;
 }
 
@@ -380,9 +386,88 @@ std::vector<double> true_base_parameters(const ArmParameters& parameters) {
   return {p.data(), p.data() + p.size()};
 }
 
+namespace {
+
+/// The constraint violations of one run's metrics (the same rule on both plants).
+double violation_of(RunSummary& summary, const std::array<double, 3>& max_abs_error_rad,
+                    const std::array<double, 3>& peak_Nm, const std::array<double, 3>& chatter_Nm,
+                    const std::array<std::uint64_t, 3>& clipped, std::uint64_t samples,
+                    const Constraints& constraints) {
+  const Vec3 limit = exc::fw::kActuatorTorqueLimitNm;
+  double violation = summary.completed ? 0.0 : 100.0;
+  for (std::size_t j = 0; j < 3; ++j) {
+    const auto joint = static_cast<Eigen::Index>(j);
+    summary.max_abs_error_rad[j] = max_abs_error_rad[j];
+    summary.peak_torque_fraction[j] = peak_Nm[j] / limit(joint);
+    summary.chatter_fraction[j] = chatter_Nm[j] / limit(joint);
+    summary.clipped_cycles[j] = clipped[j];
+    violation += std::max(0.0, summary.peak_torque_fraction[j] - constraints.peak_torque_fraction);
+    violation += std::max(0.0, summary.chatter_fraction[j] - constraints.chatter_fraction);
+    if (clipped[j] > 0) {
+      violation += 0.01 + static_cast<double>(clipped[j]) /
+                              static_cast<double>(std::max<std::uint64_t>(1, samples));
+    }
+    if (!std::isfinite(max_abs_error_rad[j]) ||
+        max_abs_error_rad[j] > constraints.diverged_error_rad) {
+      violation += 10.0;
+    }
+  }
+  return violation;
+}
+
+/// The hydraulic scenario: the bus-less loop, the law built as on the torque plant.
+RunSummary run_hydraulic(const LawSpace& law, const std::vector<double>& x, double gain_scale,
+                         std::uint32_t cycles, const Constraints& constraints) {
+  HydraulicLoopOptions options;
+  options.case_number = 2;
+  options.controller = law.name;
+  options.cycles = std::max<std::uint32_t>(cycles, 2);
+  options.law_factory = [&law, &x, gain_scale](const ArmParameters& arm) {
+    if (law.build) {
+      return law.build(x, gain_scale);
+    }
+    // computed-torque: the exact rigid-body and soil model of the arm, as in the lockstep.
+    SoilParameters soil;  // as HydraulicLoop's plant: the default soil, on
+    soil.enabled = true;
+    const ArmModel model(arm);
+    const SoilModel soil_model(soil, model);
+    return std::unique_ptr<exc::fw::ControlLaw>(
+        std::make_unique<ComputedTorqueLaw>(model, soil_model, ComputedTorqueConfig{}));
+  };
+  RunSummary summary;
+  if (!validate(options).empty()) {
+    summary.violation = 1.0e3;
+    return summary;
+  }
+  HydraulicLoopResult result;
+  {
+    HydraulicLoop loop(options);
+    result = loop.run();
+  }
+  const LoopMetrics& m = result.metrics;
+  summary.completed = result.completed && m.samples > 0;
+  summary.final_state = summary.completed ? "run" : "diverged";
+  if (!summary.completed) {
+    summary.faults.emplace_back("error_above_1_rad_or_plant_failure");
+  }
+  summary.run_cycles = static_cast<std::uint64_t>(std::llround(result.end_time_s / 1.0e-3));
+  summary.violation =
+      violation_of(summary, m.max_abs_error_rad, m.window_peak_demand_Nm, m.chatter_rms_Nm,
+                   m.window_clipped_cycles, m.samples, constraints);
+  summary.rms_error_rad = m.rms_error_rad;
+  summary.tip_max_error_m = m.tip_max_error_m;
+  summary.tip_rms_error_m = m.tip_rms_error_m;
+  return summary;
+}
+
+}  // namespace
+
 RunSummary run_scenario(const LawSpace& law, const std::vector<double>& x, double gain_scale,
                         const Scenario& scenario, std::uint32_t cycles,
                         const Constraints& constraints, const std::string& series_csv) {
+  if (scenario.hydraulic) {
+    return run_hydraulic(law, x, gain_scale, cycles, constraints);
+  }
   LockstepOptions options;
   options.case_number = 2;  // the label; the parameters below replace the case's
   options.controller = law.name;
@@ -419,26 +504,10 @@ RunSummary run_scenario(const LawSpace& law, const std::vector<double>& x, doubl
     }
   }
   summary.run_cycles = result.run_cycles;
-  const Vec3 limit = exc::fw::kActuatorTorqueLimitNm;
-  double violation = summary.completed ? 0.0 : 100.0;
-  for (std::size_t j = 0; j < 3; ++j) {
-    const auto joint = static_cast<Eigen::Index>(j);
-    summary.max_abs_error_rad[j] = m.max_abs_error_rad[j];
-    summary.rms_error_rad[j] = m.rms_error_rad[j];
-    summary.peak_torque_fraction[j] = m.window_peak_torque_Nm[j] / limit(joint);
-    summary.chatter_fraction[j] = m.chatter_rms_Nm[j] / limit(joint);
-    summary.clipped_cycles[j] = m.window_clipped_cycles[j];
-    violation += std::max(0.0, summary.peak_torque_fraction[j] - constraints.peak_torque_fraction);
-    violation += std::max(0.0, summary.chatter_fraction[j] - constraints.chatter_fraction);
-    if (m.window_clipped_cycles[j] > 0) {
-      violation += 0.01 + static_cast<double>(m.window_clipped_cycles[j]) /
-                              static_cast<double>(std::max<std::uint64_t>(1, m.samples));
-    }
-    if (!std::isfinite(m.max_abs_error_rad[j]) ||
-        m.max_abs_error_rad[j] > constraints.diverged_error_rad) {
-      violation += 10.0;
-    }
-  }
+  const double violation =
+      violation_of(summary, m.max_abs_error_rad, m.window_peak_torque_Nm, m.chatter_rms_Nm,
+                   m.window_clipped_cycles, m.samples, constraints);
+  summary.rms_error_rad = m.rms_error_rad;
   summary.tip_max_error_m = m.tip_max_error_m;
   summary.tip_rms_error_m = m.tip_rms_error_m;
   summary.violation = violation;
@@ -763,11 +832,18 @@ std::string merge(const Campaign& campaign, const std::string& dir, unsigned thr
     }
     md << "\n";
   }
-  // Worst case per joint over the held-out scenarios that every law completed (a run that
-  // stopped has no window metrics to compare); the others are named.
+  // Worst case per joint over the torque-plant held-out scenarios that every law completed (a
+  // run that stopped has no window metrics to compare); the others are named. A hydraulic
+  // scenario is reported on its own: the gains are tuned on the torque plant.
   std::vector<std::size_t> common;
   std::string excluded;
   for (std::size_t s = campaign.training.size(); s < per_law; ++s) {
+    if (const Scenario* scenario = find_scenario(all_scenarios[s]);
+        scenario != nullptr && scenario->hydraulic) {
+      excluded += (excluded.empty() ? "" : "; ") + all_scenarios[s] +
+                  " (the hydraulic plant: reported above, not compared here)";
+      continue;
+    }
     bool all = true;
     std::string stopped;
     for (std::size_t l = 0; l < entries.size(); ++l) {

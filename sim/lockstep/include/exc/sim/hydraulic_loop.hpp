@@ -128,6 +128,12 @@ struct LoopMetrics {
   double max_pressure_step_Pa = 0.0;
   /// Peak |applied torque| over the whole run [N·m].
   std::array<double, 3> peak_torque_Nm{};
+  /// The law's torque demand over the window, as the lockstep's RunMetrics measures it (the
+  /// tuner's constraints): peak |τ_demand| [N·m], the RMS of its change from one cycle to the
+  /// next (chatter) [N·m], and the cycles in which the law clipped it at its limit.
+  std::array<double, 3> window_peak_demand_Nm{};
+  std::array<double, 3> chatter_rms_Nm{};
+  std::array<std::uint64_t, 3> window_clipped_cycles{};
   std::uint64_t samples = 0;
 };
 
@@ -186,6 +192,9 @@ class HydraulicLoop {
   double sum_sq_tip_ = 0.0;
   std::array<double, 3> sum_sq_force_error_{};
   std::array<double, 3> sum_sq_force_demand_{};
+  std::array<double, 3> sum_sq_demand_step_{};
+  Vec3 previous_demand_Nm_ = Vec3::Zero();
+  std::uint64_t demand_steps_ = 0;
   std::array<std::uint64_t, 3> spool_saturated_{};
   std::array<std::uint64_t, 3> force_limited_{};
   std::uint64_t pump_limited_ = 0;

@@ -65,6 +65,10 @@ struct Scenario {
   ArmParameters parameters;  ///< the plant's arm (payload included)
   double soil_scale = 1.0;
   double encoder_noise_rad = 0.0;  ///< σ of the encoder noise [rad]
+  /// Run on the hydraulic plant (exc::sim::HydraulicLoop: valves, cylinders, oil through the
+  /// firmware's actuation layer, no bus, the paper's case 2 arm and rated hydraulics) instead of
+  /// the torque plant in the lockstep; `parameters`, `soil_scale` and the noise are then unused.
+  bool hydraulic = false;
 };
 
 /// The built-in scenarios (docs/results.md lists them).
