@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "exc/hal/codec.hpp"
 #include "exc/hal/controller_bus.hpp"
@@ -201,6 +202,101 @@ TEST(BusLoad, MeasuredFromTheBootAndOneSecondOfOperational) {
   EXPECT_EQ(kinds["heartbeat"].frames, 70);
   EXPECT_EQ(cyclic, 635'000);  // 65 + 3·95 + 3·95 per period
   EXPECT_EQ(total, 668'050);   // + 0.3·3·95 valve status + 0.07·65 heartbeats
+}
+
+// Issue 16, phase 2 (docs/hydraulics.md, "The bus budget of the hydraulic process data"): the
+// valves take spool setpoints (6300h) and report their A/B chamber pressures, one CiA 404
+// transducer reports the supply pressure; the force loop needs the pressures every cycle. Three
+// plans for the process data, each frame at its worst-case length; the document's table is this
+// test's output. Every value is an INTEGER16 (2 bytes), the control word UNSIGNED16, the encoder
+// position 4 bytes as today. A plan is planned here, not yet run.
+struct PlanFrame {
+  const char* what;
+  std::uint8_t dlc;
+  double per_period;  // frames per 1 ms period (all nodes together)
+};
+
+struct PlanBudget {
+  double average_bits = 0.0;      // every frame, heartbeats included
+  std::uint32_t cyclic_bits = 0;  // the frames of every period
+};
+
+PlanBudget budget(const std::vector<PlanFrame>& frames, std::size_t heartbeat_nodes,
+                  const char* name) {
+  PlanBudget b;
+  std::printf("%s\n", name);
+  for (const PlanFrame& f : frames) {
+    const double bits = f.per_period * worst_case_frame_bits(f.dlc);
+    b.average_bits += bits;
+    if (f.per_period >= 1.0) {
+      b.cyclic_bits += static_cast<std::uint32_t>(bits);
+    }
+    std::printf("  %-62s dlc %u  %5.2f/period  %7.2f bit\n", f.what, f.dlc, f.per_period, bits);
+  }
+  const double heartbeats = static_cast<double>(heartbeat_nodes) * worst_case_frame_bits(1) / 100.0;
+  b.average_bits += heartbeats;
+  std::printf("  %-62s        %5.2f/period  %7.2f bit\n", "heartbeats (100 ms)",
+              static_cast<double>(heartbeat_nodes) / 100.0, heartbeats);
+  std::printf("  cyclic %u bit (%.1f %%), average %.2f bit (%.2f %%)\n", b.cyclic_bits,
+              100.0 * b.cyclic_bits / kBitsPerPeriod, b.average_bits,
+              100.0 * b.average_bits / kBitsPerPeriod);
+  return b;
+}
+
+TEST(BusLoad, HydraulicProcessDataPlansAtOneKilohertz) {
+  // A: the torque plant's shape with spool and pressures: one demand and one status PDO per valve
+  // every period.
+  const PlanBudget a = budget({{"SYNC (counter)", 1, 1.0},
+                               {"encoder TPDO1 (6004h) x3", 4, 3.0},
+                               {"valve TPDO2 (6301h spool, pA, pB) x3", 6, 3.0},
+                               {"supply transducer TPDO1 (CiA 404, p_supply)", 2, 1.0},
+                               {"valve RPDO2 (6040h, 6300h) x3", 4, 3.0}},
+                              8, "A: per-valve PDOs, everything every period");
+  // B: the control word leaves the cyclic demand (event-driven on change, and every 100 ms); the
+  // spool's actual value goes to a 100 ms status PDO.
+  const PlanBudget b = budget({{"SYNC (counter)", 1, 1.0},
+                               {"encoder TPDO1 (6004h) x3", 4, 3.0},
+                               {"valve TPDO2 (pA, pB) x3", 4, 3.0},
+                               {"supply transducer TPDO1 (p_supply)", 2, 1.0},
+                               {"valve RPDO2 (6300h) x3", 2, 3.0},
+                               {"valve TPDO1 (6041h, 6301h) x3, every 10th SYNC", 4, 0.3},
+                               {"valve RPDO1 (6040h) x3, every 100 ms", 2, 0.03}},
+                              8, "B: control word and spool actual out of the cyclic set");
+  // C: as B, but one controller TPDO carries the three spool setpoints and every valve's RPDO
+  // receives it, mapping the other two valves' slots to dummy entries (CiA 301 dummy mapping,
+  // 0003h INTEGER16); one more for the three control words.
+  const PlanBudget c = budget({{"SYNC (counter)", 1, 1.0},
+                               {"encoder TPDO1 (6004h) x3", 4, 3.0},
+                               {"valve TPDO2 (pA, pB) x3", 4, 3.0},
+                               {"supply transducer TPDO1 (p_supply)", 2, 1.0},
+                               {"controller TPDO (three 6300h setpoints), one frame", 6, 1.0},
+                               {"valve TPDO1 (6041h, 6301h) x3, every 10th SYNC", 4, 0.3},
+                               {"controller TPDO (three 6040h), every 100 ms", 6, 0.01}},
+                              8, "C: one frame for the three spool setpoints");
+  EXPECT_EQ(a.cyclic_bits, 65U + 285U + 345U + 75U + 285U);  // 1055: over the period
+  EXPECT_EQ(b.cyclic_bits, 65U + 285U + 285U + 75U + 225U);  // 935
+  EXPECT_EQ(c.cyclic_bits, 65U + 285U + 285U + 75U + 115U);  // 825
+  EXPECT_GT(a.cyclic_bits, kBitsPerPeriod);
+  EXPECT_NEAR(b.average_bits, 935.0 + 28.5 + 2.25 + 5.2, 1e-9);
+  EXPECT_NEAR(c.average_bits, 825.0 + 28.5 + 1.15 + 5.2, 1e-9);
+  // What is left for SDO in Operational: one request and its response are 270 bits, which
+  // neither B nor C has every period; C leaves room for one every 2nd period.
+  const double sdo_pair = 2.0 * worst_case_frame_bits(kSdoDlc);
+  EXPECT_GT(b.average_bits + sdo_pair, kBitsPerPeriod);
+  EXPECT_GT(c.average_bits + sdo_pair, kBitsPerPeriod);
+  EXPECT_LT(c.average_bits + sdo_pair / 2.0, kBitsPerPeriod);
+  EXPECT_GT(b.average_bits + sdo_pair / 2.0, kBitsPerPeriod);
+  // The controller waits for the encoders only (their COB-IDs 191h..193h win arbitration over
+  // the valves' 28xh pressure TPDOs, which then go while it computes; the pressures it uses are
+  // the ones of the period's SYNC, or the last ones when they come late). Its demand must
+  // outrank them too: 180h + 1 for the controller's TPDO. Worst case from the SYNC to the end
+  // of the demand: a lower-priority frame already on the wire (135), SYNC, the three encoder
+  // frames, the controller's computation, one pressure frame already started when the demand
+  // is ready (95), the demand (115). Left for the computation:
+  const std::uint32_t fixed = 135U + 65U + 285U + 95U + 115U;
+  std::printf("C: SYNC to demand without the computation %u bit: %u us left for it at 1 Mbit/s\n",
+              fixed, 1000U - fixed);
+  EXPECT_EQ(1000U - fixed, 305U);
 }
 
 }  // namespace
