@@ -114,7 +114,7 @@ if [ -f "$unit" ]; then
               'CPUAffinity=1' 'Restart=on-failure' 'RestartSec=2s' \
               'BindsTo=sys-subsystem-net-devices-can0.device' \
               'Requires=excavator-can@can0.service' \
-              "ExecStartPre=/bin/cp -n $confdir/excavator-fw.toml /var/lib/excavator-fw/excavator-fw.toml" \
+              "ExecStartPre=/bin/sh -c 'test -e /var/lib/excavator-fw/excavator-fw.toml || { cp $confdir/excavator-fw.toml /var/lib/excavator-fw/excavator-fw.toml.seed && sync /var/lib/excavator-fw/excavator-fw.toml.seed && mv /var/lib/excavator-fw/excavator-fw.toml.seed /var/lib/excavator-fw/excavator-fw.toml; }'" \
               "ExecStart=$libexecdir/excavator/excavator-fw-current --run-on-signal --config /var/lib/excavator-fw/excavator-fw.toml --telemetry /var/lib/excavator-fw/telemetry.json" \
               'RestartPreventExitStatus=2 4'; do
     if grep -qxF -- "$line" "$unit"; then pass "excavator-fw.service: $line"; else fail "excavator-fw.service lacks '$line'"; fi
@@ -169,6 +169,29 @@ if command -v systemd-analyze >/dev/null 2>&1 && [ -f "$unit" ]; then
   rm -rf "$verify_dir"
 else
   echo "SKIP: systemd-analyze not available; units not verified (install systemd to check them)"
+fi
+
+# The unit's seed of the machine's configuration, run as written with its folders moved into a
+# temporary one: the first start copies the package's file, a later one keeps the machine's.
+if [ -f "$unit" ] && [ -f "$stage$confdir/excavator-fw.toml" ]; then
+  seed_dir=$(mktemp -d "${TMPDIR:-/tmp}/exc-seed.XXXXXX")
+  seed=$(sed -n 's/^ExecStartPre=//p' "$unit" |
+         sed "s|/var/lib/excavator-fw|$seed_dir|g; s|$confdir/|$stage$confdir/|g")
+  eval "$seed"
+  if cmp -s "$seed_dir/excavator-fw.toml" "$stage$confdir/excavator-fw.toml"; then
+    pass "ExecStartPre seeds the machine's configuration from the package's"
+  else
+    fail "ExecStartPre did not seed $seed_dir/excavator-fw.toml"
+  fi
+  echo '# commissioned on this machine' >> "$seed_dir/excavator-fw.toml"
+  eval "$seed"
+  if grep -q 'commissioned on this machine' "$seed_dir/excavator-fw.toml" &&
+     [ ! -e "$seed_dir/excavator-fw.toml.seed" ]; then
+    pass "ExecStartPre keeps an existing machine configuration"
+  else
+    fail "ExecStartPre overwrote the machine's configuration"
+  fi
+  rm -rf "$seed_dir"
 fi
 
 # The installed configuration files load and validate.

@@ -83,6 +83,28 @@ def fake_aarch64(workdir):
     return path
 
 
+def bad_images(args, workdir):
+    """The refusals on a small executable (/bin/false): each is caught at the end of the transfer
+    (the signature) or at its start (the target), whatever the size. Returns the failing build
+    (signed, valid) and the corrupted, unsigned, other-key and other-target images."""
+    failing = sign(args, workdir, "/bin/false", os.path.join(workdir, "false.img"), "3.0-fails", 3)
+    with open(failing, "rb") as handle:
+        small = handle.read()
+    corrupted = os.path.join(workdir, "corrupted.img")
+    data = bytearray(small)
+    data[len(data) // 2] ^= 0x10
+    with open(corrupted, "wb") as handle:
+        handle.write(data)
+    unsigned = os.path.join(workdir, "unsigned.img")
+    with open(unsigned, "wb") as handle:
+        handle.write(small[:-64] + bytes(64))  # the signature's place, zeroed
+    other_key = sign(args, workdir, "/bin/false", os.path.join(workdir, "other.img"),
+                     "2.0-other", 5, key="other")
+    foreign = sign(args, workdir, fake_aarch64(workdir), os.path.join(workdir, "arm.img"),
+                   "2.0-arm", 6)
+    return failing, corrupted, unsigned, other_key, foreign
+
+
 def firmware_pids(marker):
     """Pids of processes whose command line holds `marker` (the child firmware's --bus)."""
     pids = []
@@ -106,24 +128,7 @@ def scenario_host(args):
         make_keys(args, workdir)
         fw = stripped_firmware(args, workdir)
         good = sign(args, workdir, fw, os.path.join(workdir, "good.img"), "2.0-hil", 2)
-        # The refusals on a small executable (/bin/false): each is caught at the end of the
-        # transfer (the signature) or at its start (the target), whatever the size.
-        failing = sign(args, workdir, "/bin/false", os.path.join(workdir, "false.img"), "3.0-fails",
-                       3)
-        with open(failing, "rb") as handle:
-            small = handle.read()
-        corrupted = os.path.join(workdir, "corrupted.img")
-        data = bytearray(small)
-        data[len(data) // 2] ^= 0x10
-        with open(corrupted, "wb") as handle:
-            handle.write(data)
-        unsigned = os.path.join(workdir, "unsigned.img")
-        with open(unsigned, "wb") as handle:
-            handle.write(small[:-64] + bytes(64))  # the signature's place, zeroed
-        other_key = sign(args, workdir, "/bin/false", os.path.join(workdir, "other.img"),
-                         "2.0-other", 5, key="other")
-        foreign = sign(args, workdir, fake_aarch64(workdir), os.path.join(workdir, "arm.img"),
-                       "2.0-arm", 6)
+        failing, corrupted, unsigned, other_key, foreign = bad_images(args, workdir)
 
         ports = hil_test.free_port_pair(args.port_base)
         fw_ports = hil_test.free_port_pair(args.port_base + 4)
@@ -252,8 +257,7 @@ def scenario_uml(args):
         make_keys(args, workdir)
         fw = stripped_firmware(args, workdir)
         good = sign(args, workdir, fw, os.path.join(workdir, "good.img"), "2.0-uml", 2)
-        failing = sign(args, workdir, "/bin/false", os.path.join(workdir, "false.img"), "3.0-fails",
-                       3)
+        failing, corrupted, unsigned, other_key, foreign = bad_images(args, workdir)
         config = os.path.join(workdir, "fw.toml")
         with open(config, "w", encoding="utf-8") as handle:  # as uml.parameters_sdo's
             handle.write("[controller]\nlaw = \"pd\"\n\n[controller.pd]\n"
@@ -275,6 +279,7 @@ def scenario_uml(args):
         inner = f"""
 step() {{ name=$1; shift; "$@" >> {log} 2>&1; echo "== $name rc=$?" >> {log}; }}
 state() {{ {tool} sdo read 1 0x2F00 1 --type u8 2>/dev/null | sed -n 's/.* = \\([0-9]*\\) (.*/\\1/p'; }}
+answers() {{ s=$(state); echo "state $s" >> {log}; [ -n "$s" ]; }}
 wait_state() {{ i=0; while [ $i -lt 90 ]; do s=$(state); echo "state $s" >> {log};
   [ "$s" = "$1" ] && return 0; sleep 1; i=$((i+1)); done; return 1; }}
 {args.plant} --no-rt --bus socketcan:vcan0 --case 2 --duration-s {2000 if args.full else 500} --idle-wake-ms 20 \
@@ -283,6 +288,16 @@ sleep 0.3
 {args.agent} --bus socketcan:vcan0 --slots {slots} --key {workdir}/vendor.pub --initial {fw} \
   --child --ready-timeout-s {90 if args.full else 40} -- {fw_args} > {workdir}/agent.err 2>&1 & agent=$!
 step ready wait_state 2
+step refuse_corrupted {tool} flash {corrupted}
+step refuse_unsigned {tool} flash {unsigned}
+step refuse_other_key {tool} flash {other_key}
+step refuse_foreign {tool} flash {foreign}
+step refused_nothing_stored test ! -e {slots}/b/excavator-fw -a ! -e {slots}/b/excavator-fw.part
+step link_refused readlink {slots}/current
+step torn timeout -s INT 10 {tool} flash {good}
+step torn_no_part sh -c 'sleep 3; test ! -e {slots}/b/excavator-fw.part'
+step link_torn readlink {slots}/current
+step alive_torn answers
 {full_steps}step flash_failing {tool} flash {failing} --ready-timeout-s 150
 step link_back readlink {slots}/current
 step ready_back wait_state 2
@@ -312,6 +327,19 @@ exit 0
         rc, out = hil_test.uml_steps(text)
         check(result.returncode == 0, f"uml run exit status 0 ({result.returncode})")
         check(rc("ready") == 0, "the installed firmware, started by the agent, reported READY")
+        for name, reason in (("corrupted", "bad signature"), ("unsigned", "bad signature"),
+                             ("other_key", "bad signature"), ("foreign", "wrong target")):
+            check(rc(f"refuse_{name}") == 1 and reason in out(f"refuse_{name}"),
+                  f"{name.replace('_', ' ')} image refused over vcan0 ('{reason}')")
+        check(rc("refused_nothing_stored") == 0, "nothing stored in slot b by the refused images")
+        check(out("link_refused").strip() == "a", "slot a still current after the refusals")
+        check(rc("torn") == 124 and rc("torn_no_part") == 0,
+              f"a transfer interrupted after 10 s (SIGINT to the tool) leaves no part file "
+              f"({rc('torn')}, {rc('torn_no_part')})")
+        # Still running, not necessarily READY: in user-mode Linux the transfer's frames overflow
+        # the 10 Hz firmware's socket and it latches heartbeat_lost (docs/deploy.md section 11).
+        check(out("link_torn").strip() == "a" and rc("alive_torn") == 0,
+              "and the old firmware still current and running (it answers 2F00h)")
         if args.full:
             check(rc("flash_good") == 0 and "software id 2" in out("flash_good"),
                   "a new build is flashed over vcan0, started and READY (software id 2)")

@@ -282,6 +282,12 @@ void Executive::finish_cycle() noexcept {
     in.emergency_code = status.last_error_code;
     in.emergency_present = status.in_error;
     last_emergency_count_[node] = status.emergency_count;
+    const std::uint64_t others = status.other_emergency_count - last_other_emergency_count_[node];
+    in.emergency_other_errors =
+        others > UINT32_MAX ? UINT32_MAX : static_cast<std::uint32_t>(others);
+    in.emergency_other_code = status.last_other_error_code;
+    in.emergency_other_present = status.other_error_pending;
+    last_other_emergency_count_[node] = status.other_emergency_count;
   }
   for (std::size_t joint = 0; joint < kJointCount; ++joint) {
     const auto j = static_cast<exc::hal::Joint>(joint);

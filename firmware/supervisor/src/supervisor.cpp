@@ -31,28 +31,16 @@ constexpr FaultMask kControl =
 constexpr FaultMask kInFault =
     kNodes | fault_bit(Fault::NonFiniteState) | fault_bit(Fault::JointLimit);
 
-// In BOOT an EMCY event is not yet a fault: a device may still report what happened before this
-// controller started. An error still present when the boot ends is the Emergency fault
-// (devices_up(), evaluate()), except the two that report the controller's own absence, which the
-// devices clear once this controller runs (see controller_absence()).
-constexpr FaultMask kBootMonitors = kAlways & ~fault_bit(Fault::Emergency);
-
-// The EMCY codes with which a device reports that no controller is there: 8130h, its heartbeat
-// consumer lost the controller's heartbeat (cleared when it hears one again), and 8250h, its
-// RPDO's deadline passed with no demand (cleared by the next demand). After a restart of the
-// firmware (systemctl restart, a program download) every valve reports both for the previous
-// controller; this one clears them with its first heartbeat and its first demands, which begin
-// once the boot is complete. So they are tolerated in BOOT and for the first
-// heartbeat_lost_periods x heartbeat_period_ns of PRE_OPERATIONAL, and READY waits until no
-// node reports an error.
-constexpr bool controller_absence(std::uint16_t code) noexcept {
-  return code == 0x8130 || code == 0x8250;
-}
-
+// A device's two reports of a missing controller, 8130h and 8250h
+// (exc::hal::reports_controller_absence()), are what every valve sends when a firmware stops
+// (systemctl restart, a program download); the next firmware clears them with its heartbeat and
+// its first demands, which begin once the boot is complete. They alone are tolerated in BOOT
+// and early in PRE_OPERATIONAL (absence_grace_open()); READY waits until no node reports an
+// error. Every other EMCY faults at once in every state but STOPPED.
 constexpr FaultMask monitors(SupervisorState state) noexcept {
   switch (state) {
     case SupervisorState::Boot:
-      return kBootMonitors;
+      return kAlways;
     case SupervisorState::PreOperational:
       return kNodes;
     case SupervisorState::Ready:
@@ -205,6 +193,10 @@ void Supervisor::update_emergencies(const SupervisorInputs& inputs) noexcept {
     if (emergency_active_[node]) {
       emergency_code_[node] = in.emergency_code;
     }
+    other_emergency_active_[node] = in.emergency_other_errors != 0 || in.emergency_other_present;
+    if (other_emergency_active_[node]) {
+      other_emergency_code_[node] = in.emergency_other_code;
+    }
   }
 }
 
@@ -257,8 +249,14 @@ void Supervisor::update_saturation(const SupervisorInputs& inputs) noexcept {
   }
 }
 
-std::int64_t Supervisor::absence_grace_ns() const noexcept {
-  return static_cast<std::int64_t>(config_.heartbeat_lost_periods) * config_.heartbeat_period_ns;
+bool Supervisor::absence_grace_open(std::int64_t t_ns) const noexcept {
+  if (!absence_grace_armed_) {
+    return false;
+  }
+  const std::int64_t grace_ns =
+      static_cast<std::int64_t>(config_.heartbeat_lost_periods) * config_.heartbeat_period_ns;
+  return t_ns - pre_operational_since_ns_ <= grace_ns ||
+         pre_operational_cycles_ < 2U * config_.data_valid_cycles;
 }
 
 bool Supervisor::any_emergency_present(const SupervisorInputs& inputs) noexcept {
@@ -317,19 +315,14 @@ FaultMask Supervisor::evaluate(const SupervisorInputs& inputs, FaultRecord& firs
     }
   }
   if (has_fault(enabled, Fault::Emergency)) {
-    const bool settling = state_ == SupervisorState::PreOperational &&
-                          t - pre_operational_since_ns_ <= absence_grace_ns();
+    const bool tolerate_absence =
+        state_ == SupervisorState::Boot ||
+        (state_ == SupervisorState::PreOperational && absence_grace_open(t));
     for (std::size_t node = 0; node < kSupervisedNodeCount; ++node) {
-      if (emergency_active_[node] && !(settling && controller_absence(emergency_code_[node]))) {
+      if (other_emergency_active_[node]) {
+        note(mask, first, Fault::Emergency, t, Subject::Node, node, other_emergency_code_[node]);
+      } else if (emergency_active_[node] && !tolerate_absence) {
         note(mask, first, Fault::Emergency, t, Subject::Node, node, emergency_code_[node]);
-      }
-    }
-  } else if (state_ == SupervisorState::Boot && devices_up(inputs)) {
-    // The end of BOOT: an error the node still reports is a fault, one it has cleared is not.
-    for (std::size_t node = 0; node < kSupervisedNodeCount; ++node) {
-      const NodeInputs& in = inputs.nodes[node];
-      if (in.emergency_present && !controller_absence(in.emergency_code)) {
-        note(mask, first, Fault::Emergency, t, Subject::Node, node, in.emergency_code);
       }
     }
   }
@@ -450,6 +443,7 @@ SupervisorOutput Supervisor::update(const SupervisorInputs& inputs) noexcept {
         saturated_cycles_ = {};
         if (inputs.boot.complete) {
           state_ = SupervisorState::PreOperational;
+          absence_grace_armed_ = false;  // the devices have heard this controller: no grace
           out.nmt_start_request = true;
           out.reason = "pre-operational: fault reset, waiting for valid encoder data";
         } else {
@@ -465,12 +459,17 @@ SupervisorOutput Supervisor::update(const SupervisorInputs& inputs) noexcept {
           if (devices_up(inputs)) {
             state_ = SupervisorState::PreOperational;
             pre_operational_since_ns_ = inputs.time_ns;
+            pre_operational_cycles_ = 0;
+            absence_grace_armed_ = true;
             valid_cycles_ = 0;
             out.nmt_start_request = true;
           }
           break;
         }
         case SupervisorState::PreOperational: {
+          if (pre_operational_cycles_ < UINT32_MAX) {
+            ++pre_operational_cycles_;
+          }
           if (!inputs.boot.complete) {
             // A device was reset and is booted again: wait for it, then start the network anew.
             state_ = SupervisorState::Boot;

@@ -301,6 +301,13 @@ RejectReason ControllerBus::handle_emergency(const CanFrame& frame) noexcept {
   if (node->in_error) {
     ++node->emergency_count;
     node->last_error_code = emergency.error_code;
+    if (!reports_controller_absence(emergency.error_code)) {
+      ++node->other_emergency_count;
+      node->last_other_error_code = emergency.error_code;
+      node->other_error_pending = true;
+    }
+  } else {
+    node->other_error_pending = false;
   }
   // The valve's view follows its EMCY state at once (the next status TPDO would be up to ten
   // cycles later): the command timeout is its RPDO deadline's EMCY 8250h.

@@ -261,5 +261,34 @@ TEST(ControllerBus, FramesOnlyTheControllerSendsAreUnexpected) {
   EXPECT_EQ(controller.rejects()[RejectReason::UnknownId], 1U);
 }
 
+// An error followed by a report of the missing controller (8130h) in the same poll: the latest
+// code is 8130h, but the other error stays counted and pending until the error reset (so the
+// supervisor does not take it for an absence report, docs/safety.md "Emergency").
+TEST(ControllerBus, AnErrorStaysPendingBehindAnAbsenceReportUntilTheErrorReset) {
+  SimulatedClock clock;
+  MemoryBus bus;
+  auto& a = bus.add_endpoint(clock);
+  auto& b = bus.add_endpoint(clock);
+  ControllerBus controller(a, clock);
+  const std::uint8_t valve = kValveNodes[0];
+  (void)b.send(encode(Emergency{valve, 0x2310, kErrorRegisterGeneric, {}}).value);
+  (void)b.send(encode(Emergency{valve, kEmcyHeartbeatLost, kErrorRegisterGeneric, {}}).value);
+  (void)controller.poll(0);
+  const NodeStatus& status = controller.valve_node_status(Joint::Boom);
+  EXPECT_EQ(status.emergency_count, 2U);
+  EXPECT_EQ(status.last_error_code, kEmcyHeartbeatLost);
+  EXPECT_EQ(status.other_emergency_count, 1U);
+  EXPECT_EQ(status.last_other_error_code, 0x2310);
+  EXPECT_TRUE(status.other_error_pending);
+  (void)b.send(encode(Emergency{valve, kEmcyRpdoTimeout, kErrorRegisterGeneric, {}}).value);
+  (void)controller.poll(0);
+  EXPECT_EQ(status.other_emergency_count, 1U) << "8250h is an absence report";
+  EXPECT_TRUE(status.other_error_pending);
+  (void)b.send(encode(Emergency{valve, kEmcyNoError, 0, {}}).value);
+  (void)controller.poll(0);
+  EXPECT_FALSE(status.in_error);
+  EXPECT_FALSE(status.other_error_pending);
+}
+
 }  // namespace
 }  // namespace exc::hal

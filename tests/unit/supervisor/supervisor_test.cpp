@@ -341,6 +341,20 @@ TEST_F(SupervisorTest, EmergencyFaultsInTheSameCycle) {
   EXPECT_EQ(supervisor.first_fault().detail, 0x2310u);
 }
 
+// One EMCY error of `code` from `node` this cycle, as the executive fills the inputs from the
+// bus (the "other" fields for every code but the two reports of a missing controller).
+void emcy(SupervisorInputs& in, std::size_t node, std::uint16_t code, bool present = true) {
+  NodeInputs& n = in.nodes[node];
+  n.emergency_errors += 1;
+  n.emergency_code = code;
+  n.emergency_present = present;
+  if (!exc::hal::reports_controller_absence(code)) {
+    n.emergency_other_errors += 1;
+    n.emergency_other_code = code;
+    n.emergency_other_present = present;
+  }
+}
+
 // A restart (systemctl restart, a program download): the valves report 8130h (the previous
 // controller's heartbeat lost) and 8250h (its demands stopped) while this one boots, and clear
 // them once they hear its heartbeat and its first demands, which begin after the boot. That is
@@ -348,17 +362,16 @@ TEST_F(SupervisorTest, EmergencyFaultsInTheSameCycle) {
 TEST_F(SupervisorTest, ReportsOfThePreviousControllersAbsenceAreNotFaults) {
   SupervisorInputs booting = healthy();
   booting.boot.complete = false;
-  booting.nodes[3].emergency_errors = 1;
-  booting.nodes[3].emergency_code = 0x8130;
-  booting.nodes[3].emergency_present = true;
-  booting.nodes[4].emergency_errors = 1;
-  booting.nodes[4].emergency_code = 0x8250;
-  booting.nodes[4].emergency_present = true;
+  emcy(booting, 3, 0x8130);
+  emcy(booting, 4, 0x8250);
   EXPECT_EQ(step(booting).state, SupervisorState::Boot);
-  booting.nodes[3].emergency_errors = 0;
-  booting.nodes[3].emergency_present = false;  // it heard this controller's heartbeat
-  booting.nodes[4].emergency_errors = 0;
-  EXPECT_EQ(step(booting).state, SupervisorState::Boot);
+  SupervisorInputs later = healthy();
+  later.boot.complete = false;
+  later.nodes[4].emergency_code = 0x8250;
+  later.nodes[4].emergency_present = true;  // node 3 heard this controller's heartbeat
+  for (int i = 0; i < 400; ++i) {           // a long boot: the grace counts from its end
+    ASSERT_EQ(step(later).state, SupervisorState::Boot) << i;
+  }
   SupervisorInputs done = healthy();  // the boot is complete; valve 4 still waits for a demand
   done.nodes[4].emergency_code = 0x8250;
   done.nodes[4].emergency_present = true;
@@ -372,15 +385,20 @@ TEST_F(SupervisorTest, ReportsOfThePreviousControllersAbsenceAreNotFaults) {
   EXPECT_EQ(last.latched_faults, 0U);
 }
 
-// Such a report that is not cleared within heartbeat_lost_periods x heartbeat_period_ns of
-// PRE_OPERATIONAL (the valve does not take this controller's demands) is the Emergency fault.
+// Such a report that is not cleared within the grace after BOOT (heartbeat_lost_periods x
+// heartbeat_period_ns, here 300 ms, counted from the end of BOOT) is the Emergency fault.
 TEST_F(SupervisorTest, AnAbsenceReportThatStaysIsAFaultAfterTheGrace) {
+  SupervisorInputs booting = healthy();
+  booting.boot.complete = false;
+  emcy(booting, 5, 0x8250);
+  for (int i = 0; i < 500; ++i) {
+    ASSERT_EQ(step(booting).state, SupervisorState::Boot) << i;
+    booting.nodes[5].emergency_errors = 0;
+  }
   SupervisorInputs done = healthy();
-  done.nodes[5].emergency_errors = 1;
   done.nodes[5].emergency_code = 0x8250;
-  done.nodes[5].emergency_present = true;
+  done.nodes[5].emergency_present = true;  // never cleared
   ASSERT_EQ(step(done).state, SupervisorState::PreOperational);
-  done.nodes[5].emergency_errors = 0;
   const std::int64_t grace_ns =
       static_cast<std::int64_t>(supervisor.config().heartbeat_lost_periods) *
       supervisor.config().heartbeat_period_ns;
@@ -396,34 +414,60 @@ TEST_F(SupervisorTest, AnAbsenceReportThatStaysIsAFaultAfterTheGrace) {
               2.0 * kCycleNs);
 }
 
-// Any other error still present when the boot is complete and every heartbeat is in: Emergency
-// at once.
-TEST_F(SupervisorTest, AnotherErrorStillPresentWhenTheBootEndsIsAFault) {
+// Any other error in BOOT is the fault at once, as in every other state.
+TEST_F(SupervisorTest, AnotherEmergencyInBootFaultsAtOnce) {
   SupervisorInputs booting = healthy();
   booting.boot.complete = false;
-  booting.nodes[4].emergency_errors = 1;
-  booting.nodes[4].emergency_code = 0x2310;
-  booting.nodes[4].emergency_present = true;
-  EXPECT_EQ(step(booting).state, SupervisorState::Boot);
-  SupervisorInputs done = healthy();
-  done.nodes[4].emergency_code = 0x2310;
-  done.nodes[4].emergency_present = true;  // never cleared
-  const SupervisorOutput out = step(done);
+  emcy(booting, 4, 0x2310);
+  const SupervisorOutput out = step(booting);
   EXPECT_EQ(out.state, SupervisorState::Fault);
   EXPECT_TRUE(has_fault(out.latched_faults, Fault::Emergency));
   EXPECT_EQ(supervisor.first_fault().index, 4U);
   EXPECT_EQ(supervisor.first_fault().detail, 0x2310U);
 }
 
-// In PRE_OPERATIONAL any other EMCY faults at once, as in READY and RUN.
+// An error that came with an absence report in the same cycle is not hidden behind it (the
+// latest code is 8130h, the error 2310h), even when both are reset within the cycle.
+TEST_F(SupervisorTest, AnErrorIsNotHiddenBehindAnAbsenceReport) {
+  SupervisorInputs booting = healthy();
+  booting.boot.complete = false;
+  emcy(booting, 3, 0x2310, false);
+  emcy(booting, 3, 0x8130, false);
+  ASSERT_EQ(booting.nodes[3].emergency_code, 0x8130);
+  EXPECT_EQ(step(booting).state, SupervisorState::Fault);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x2310U);
+}
+
+// In PRE_OPERATIONAL any other EMCY faults at once; so do the absence reports in READY and RUN,
+// and in PRE_OPERATIONAL after a fault reset (the devices have heard this controller: no grace).
 TEST_F(SupervisorTest, AnotherEmergencyInPreOperationalFaultsAtOnce) {
   to_pre_operational();
   SupervisorInputs in = healthy();
-  in.nodes[1].emergency_errors = 1;
-  in.nodes[1].emergency_code = 0x7300;
-  in.nodes[1].emergency_present = true;
+  emcy(in, 1, 0x7300);
   EXPECT_EQ(step(in).state, SupervisorState::Fault);
   EXPECT_EQ(supervisor.first_fault().detail, 0x7300U);
+}
+
+TEST_F(SupervisorTest, AbsenceReportsFaultAtOnceInRun) {
+  to_run();
+  SupervisorInputs in = healthy();
+  emcy(in, 4, 0x8250);
+  EXPECT_EQ(step(in).state, SupervisorState::Fault);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x8250U);
+}
+
+TEST_F(SupervisorTest, NoGraceAfterAFaultReset) {
+  to_pre_operational();
+  SupervisorInputs in = healthy();
+  emcy(in, 1, 0x7300, false);  // a fault, its condition gone in the same cycle
+  ASSERT_EQ(step(in).state, SupervisorState::Fault);
+  SupervisorInputs reset = healthy();
+  reset.reset_request = true;
+  ASSERT_EQ(step(reset).state, SupervisorState::PreOperational);
+  SupervisorInputs absence = healthy();
+  emcy(absence, 3, 0x8130);
+  EXPECT_EQ(step(absence).state, SupervisorState::Fault);
+  EXPECT_EQ(supervisor.first_fault().detail, 0x8130U);
 }
 
 TEST_F(SupervisorTest, EmergencyErrorResetIsNotAFault) {

@@ -67,12 +67,12 @@ class RunnerTest : public ::testing::Test {
   std::string saved_path_;
 };
 
-TEST_F(RunnerTest, SystemdRunnerRestartsAndStopsTheUnitWithTheSlotLinkAlreadySwitched) {
+TEST_F(RunnerTest, SystemdRunnerRestartsAndStopsTheUnit) {
   fake_systemctl(0);
   SystemdRunner runner("excavator-fw.service");
   std::string error;
-  // The agent switches the link first, then restarts: the unit's ExecStart
-  // (excavator-fw-current) reads the link when systemd starts it.
+  // The stand-in records the slot link it sees at each call (the agent switches it before it
+  // restarts; that order is AgentRig's, program_agent_test.cpp).
   EXPECT_TRUE(runner.restart((dir_ / "slots" / "current" / "excavator-fw").string(), error))
       << error;
   fs::remove(dir_ / "slots" / "current");
@@ -105,9 +105,9 @@ TEST_F(RunnerTest, SystemdRunnerReportsAMissingSystemctl) {
 TEST_F(RunnerTest, ChildRunnerStartsTheExecutableWithItsArgumentsAndStopsItWithSigterm) {
   const fs::path fw = dir_ / "slots" / "b" / "excavator-fw";
   const fs::path out = dir_ / "child.log";
-  // A firmware that records its arguments, then exits 4 on SIGTERM (as excavator-fw does after a
-  // latched fault) and otherwise runs until stopped.
-  write_script(fw, "echo \"$*\" > " + out.string() + "\ntrap 'exit 4' TERM\n" +
+  // A firmware that exits 4 on SIGTERM (as excavator-fw does after a latched fault; the trap is
+  // set before it says it runs), records its arguments and otherwise runs until stopped.
+  write_script(fw, "trap 'exit 4' TERM\necho \"$*\" > " + out.string() + "\n" +
                        "while :; do sleep 0.05; done\n");
   ChildRunner runner({"--bus", "socketcan:vcan0", "--run-on-signal"});
   std::string error;

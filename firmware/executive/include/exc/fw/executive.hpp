@@ -183,6 +183,8 @@ class Executive {
   exc::hal::BusState bus_state_ = exc::hal::BusState::Active;
   std::uint64_t last_stale_rejects_ = 0;
   std::array<std::uint64_t, exc::hal::ControllerBus::kRemoteNodeCount> last_emergency_count_{};
+  std::array<std::uint64_t, exc::hal::ControllerBus::kRemoteNodeCount>
+      last_other_emergency_count_{};
   std::array<std::uint64_t, exc::hal::kJointCount> last_valve_status_count_{};
   std::array<std::uint32_t, exc::hal::kJointCount> valve_status_age_cycles_{};
   // Overrun window: one bit per cycle in a ring of 64-bit blocks.

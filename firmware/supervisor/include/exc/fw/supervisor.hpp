@@ -128,6 +128,13 @@ struct NodeInputs {
   /// The node's error condition after this cycle's EMCY frames: set by an error, cleared only by
   /// an error reset (code 0x0000). While present, Fault::Emergency stays present (no reset).
   bool emergency_present = false;
+  /// The same three for the errors other than 8130h and 8250h (exc::hal::
+  /// reports_controller_absence()): this cycle's events, the latest such code, and whether one
+  /// is pending (no error reset since). Only the two absence reports are tolerated in BOOT and
+  /// early PRE_OPERATIONAL.
+  std::uint32_t emergency_other_errors = 0;
+  std::uint16_t emergency_other_code = 0;
+  bool emergency_other_present = false;
 };
 
 /// Per-valve inputs of one cycle (joint order), from the valve status TPDO.
@@ -294,8 +301,10 @@ class Supervisor {
   FaultMask evaluate(const SupervisorInputs& inputs, FaultRecord& first) noexcept;
   /// The boot is complete and every device's heartbeat is current: BOOT may end.
   [[nodiscard]] bool devices_up(const SupervisorInputs& inputs) const noexcept;
-  /// How long PRE_OPERATIONAL tolerates a device's report of the controller's absence [ns].
-  [[nodiscard]] std::int64_t absence_grace_ns() const noexcept;
+  /// Whether PRE_OPERATIONAL still tolerates a device's report of the controller's absence at
+  /// `t_ns`: only after BOOT (not after a fault reset), for heartbeat_lost_periods ×
+  /// heartbeat_period_ns and at least 2 × data_valid_cycles cycles.
+  [[nodiscard]] bool absence_grace_open(std::int64_t t_ns) const noexcept;
   [[nodiscard]] static bool any_emergency_present(const SupervisorInputs& inputs) noexcept;
   void update_emergencies(const SupervisorInputs& inputs) noexcept;
   void update_saturation(const SupervisorInputs& inputs) noexcept;
@@ -311,7 +320,11 @@ class Supervisor {
   std::array<std::uint16_t, kSupervisedNodeCount> emergency_code_{};
   std::array<std::uint32_t, exc::hal::kJointCount> saturated_cycles_{};
   std::uint32_t valid_cycles_ = 0;
-  std::int64_t pre_operational_since_ns_ = 0;         ///< when BOOT last ended [ns]
+  std::int64_t pre_operational_since_ns_ = 0;  ///< when BOOT last ended [ns]
+  std::uint32_t pre_operational_cycles_ = 0;   ///< cycles since then
+  bool absence_grace_armed_ = false;           ///< PRE_OPERATIONAL entered from BOOT
+  std::array<bool, kSupervisedNodeCount> other_emergency_active_{};
+  std::array<std::uint16_t, kSupervisedNodeCount> other_emergency_code_{};
   CommandMode previous_command_ = CommandMode::Hold;  // what the valves were told last cycle
   std::uint32_t cycles_since_command_change_ = 0;
   bool previous_run_request_ = false;

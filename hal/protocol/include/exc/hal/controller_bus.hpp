@@ -66,6 +66,12 @@ struct NodeStatus {
   std::uint16_t last_error_code = 0;  ///< code of the latest EMCY with an error (0: none yet)
   Emergency last_emergency{};         ///< the most recent EMCY (error code 0 = reset)
   bool in_error = false;              ///< last EMCY carried an error code other than 0
+  /// The same for the errors other than the two reports of a missing controller
+  /// (reports_controller_absence()): counted, the latest code, and pending until an error reset
+  /// (0000h), so that such an error is not hidden behind an 8130h/8250h that follows it.
+  std::uint64_t other_emergency_count = 0;
+  std::uint16_t last_other_error_code = 0;
+  bool other_error_pending = false;
 };
 
 /// Outcome of one poll().

@@ -284,6 +284,12 @@ inline constexpr std::uint16_t kEmcyCommunication = 0x8100;
 inline constexpr std::uint16_t kEmcyHeartbeatLost = 0x8130;  ///< consumer heartbeat timeout
 inline constexpr std::uint16_t kEmcyPdoLength = 0x8210;      ///< PDO not processed: length
 inline constexpr std::uint16_t kEmcyRpdoTimeout = 0x8250;    ///< valve: command timeout → hold
+/// The two EMCY codes with which a device reports that no controller is there: its heartbeat
+/// consumer lost the controller (8130h) or its demand RPDO's deadline passed (8250h). Every valve
+/// sends both when a controller stops; the next one clears them with its heartbeat and demands.
+constexpr bool reports_controller_absence(std::uint16_t error_code) noexcept {
+  return error_code == kEmcyHeartbeatLost || error_code == kEmcyRpdoTimeout;
+}
 /// Error register (object 1001h) bits.
 inline constexpr std::uint8_t kErrorRegisterGeneric = 0x01;
 inline constexpr std::uint8_t kErrorRegisterCommunication = 0x10;
