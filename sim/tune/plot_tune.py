@@ -44,7 +44,7 @@ def main():
     # Worst case over the held-out scenarios every law completed, on the torque plant (as
     # results.md's table: the hydraulic scenario is reported on its own).
     compared = [s for s in held_out if s != "hydraulic"
-                and all(law["scenarios"][s]["completed"] for law in laws)]
+                and all(law["scenarios"][s]["completed"] for law in laws)] or held_out
     fig, axes = plt.subplots(1, 3, figsize=(13, 4))
     for j, axis in enumerate(axes):
         names, values = [], []

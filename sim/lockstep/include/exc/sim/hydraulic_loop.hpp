@@ -128,9 +128,10 @@ struct LoopMetrics {
   double max_pressure_step_Pa = 0.0;
   /// Peak |applied torque| over the whole run [N·m].
   std::array<double, 3> peak_torque_Nm{};
-  /// The law's torque demand over the window, as the lockstep's RunMetrics measures it (the
-  /// tuner's constraints): peak |τ_demand| [N·m], the RMS of its change from one cycle to the
-  /// next (chatter) [N·m], and the cycles in which the law clipped it at its limit.
+  /// The law's torque demand over the window, for the tuner's constraints: peak |τ_demand|
+  /// [N·m], the RMS of its change from one cycle to the next (chatter) [N·m; the change into the
+  /// window's first cycle is not counted, which the lockstep's RunMetrics counts: one sample in
+  /// ~12 000], and the cycles in which the law clipped it at its limit.
   std::array<double, 3> window_peak_demand_Nm{};
   std::array<double, 3> chatter_rms_Nm{};
   std::array<std::uint64_t, 3> window_clipped_cycles{};
