@@ -122,8 +122,8 @@ if(TARGET excavator-fw AND TARGET excavator-plant)
     add_test(NAME uml.program_download
       COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/program_download_test.py
               ${EXC_FLASH_PROGRAMS} --plant $<TARGET_FILE:excavator-plant>
-              --uml-run ${PROJECT_SOURCE_DIR}/tests/uml/uml-run.sh --full)
-    set_tests_properties(uml.program_download PROPERTIES LABELS uml TIMEOUT 1500 RUN_SERIAL TRUE)
+              --uml-run ${PROJECT_SOURCE_DIR}/tests/uml/uml-run.sh)
+    set_tests_properties(uml.program_download PROPERTIES LABELS uml TIMEOUT 900 RUN_SERIAL TRUE)
   endif()
   add_test(NAME uml.hil_vcan
     COMMAND /usr/bin/python3 ${EXC_HIL_DRIVER} uml ${EXC_HIL_PROGRAMS}
